@@ -1,0 +1,87 @@
+"""The interface every RFP backend implements.
+
+A backend is the local force law of RFT: it maps the outward unit normal and the velocity of
+leading surface elements to the traction the grains put on them. The engine (``rft.engine``)
+does everything else: poses, leading-surface selection, clipping at the free surface, depth
+integrals, force and torque sums.
+
+The traction on an element at depth ``d`` below the free surface is
+
+    t = alpha(n, v) * d + sigma0(n, v)            (N/m^2)
+
+``alpha`` (N/m^3) is the usual depth-proportional resistive force plot; ``sigma0`` (N/m^2) is an
+optional depth-independent part (for example the inertial term of dynamic RFT,
+``-n lambda rho v_n^2``). Both are world-frame vectors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Backend:
+    """Base class of RFP backends.
+
+    Subclasses set the class attribute ``name`` and implement :meth:`alpha`; a backend with a
+    depth-independent term also overrides :meth:`surface_traction` and sets
+    ``has_surface_traction = True`` so that the engine knows to call it.
+
+    The engine calls the backend only on leading elements: ``n . v >= 0`` (up to the tangential
+    tolerance) and ``|v| > 0``. Inputs are float64, C-contiguous.
+
+    Attributes
+    ----------
+    name : str
+        Registry name.
+    medium : str
+        Human-readable description of the granular medium the law describes.
+    units : str
+        Units of :meth:`alpha` (always ``"N/m^3"`` for the built-ins).
+    has_surface_traction : bool
+        Whether :meth:`surface_traction` returns a non-zero depth-independent term.
+    """
+
+    name = "base"
+    medium = "unspecified"
+    units = "N/m^3"
+    has_surface_traction = False
+
+    def alpha(self, normals: np.ndarray, velocities: np.ndarray) -> np.ndarray:
+        """Depth-proportional traction of leading elements.
+
+        Parameters
+        ----------
+        normals : (m, 3) float
+            Outward unit normals, world frame (z up).
+        velocities : (m, 3) float
+            Element velocities, world frame (m/s), non-zero. Quasi-static laws use only
+            their direction.
+
+        Returns
+        -------
+        alpha : (m, 3) float
+            Traction per unit depth (N/m^3), world frame: the force per unit area on the
+            element is ``alpha * depth``.
+        """
+        raise NotImplementedError
+
+    def surface_traction(self, normals: np.ndarray, velocities: np.ndarray) -> np.ndarray:
+        """Depth-independent traction (N/m^2) of leading elements; zero unless overridden.
+
+        Same parameters as :meth:`alpha`; returns (m, 3) float.
+        """
+        return np.zeros_like(normals)
+
+    @property
+    def metadata(self) -> dict:
+        """Name, medium, units and parameters, for reports and provenance."""
+        return {"name": self.name, "medium": self.medium, "units": self.units,
+                "params": self.params()}
+
+    def params(self) -> dict:
+        """The parameters this backend was built with (JSON-serialisable)."""
+        return {}
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params().items())
+        return f"{type(self).__name__}({args})"
