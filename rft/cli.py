@@ -1,0 +1,161 @@
+"""The ``rft`` command line.
+
+    rft force MESH --backend NAME [-p KEY=VALUE ...] --position X Y Z --velocity VX VY VZ
+              [--angular-velocity WX WY WZ] [--rotation R11 ... R33 | --quaternion W X Y Z]
+              [--surface H] [--occlusion] [--json]
+    rft backends
+    rft demo [--out DIR]
+    rft mpm ...          (plasticity solver pictures; see ``rft mpm --help``)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+
+def _parse_value(text: str):
+    """Backend parameter values: numbers where they parse, booleans, else strings."""
+    lowered = text.lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def parse_params(pairs: list[str] | None) -> dict:
+    """``["zeta=1e6", "medium=poppy_lp"]`` -> ``{"zeta": 1e6, "medium": "poppy_lp"}``."""
+    params = {}
+    for pair in pairs or []:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"rft: backend parameter {pair!r} is not KEY=VALUE")
+        params[key.strip().replace("-", "_")] = _parse_value(value.strip())
+    return params
+
+
+def rotation_from_args(matrix, quaternion) -> np.ndarray:
+    """3x3 rotation from 9 row-major numbers or a (w, x, y, z) quaternion (trimesh/MuJoCo order)."""
+    if matrix is not None and quaternion is not None:
+        raise SystemExit("rft: give either --rotation or --quaternion, not both")
+    if quaternion is not None:
+        import trimesh.transformations as tf
+
+        q = np.asarray(quaternion, dtype=float)
+        if not np.all(np.isfinite(q)) or np.linalg.norm(q) == 0:
+            raise SystemExit(f"rft: --quaternion {quaternion} is not a finite non-zero quaternion")
+        return tf.quaternion_matrix(q / np.linalg.norm(q))[:3, :3]
+    if matrix is not None:
+        return np.asarray(matrix, dtype=float).reshape(3, 3)
+    return np.eye(3)
+
+
+def _cmd_force(args) -> int:
+    import rft
+
+    body = rft.Body(args.mesh, origin=args.origin)
+    backend = rft.get_backend(args.backend, **parse_params(args.param))
+    result = rft.wrench(
+        body, backend,
+        position=args.position, rotation=rotation_from_args(args.rotation, args.quaternion),
+        velocity=args.velocity, angular_velocity=args.angular_velocity,
+        surface=args.surface, occlusion=args.occlusion,
+    )
+    force, torque = np.asarray(result.force), np.asarray(result.torque)
+    if args.json:
+        print(json.dumps({"force": force.tolist(), "torque": torque.tolist(),
+                          "units": {"force": "N", "torque": "N m"},
+                          "backend": backend.metadata, "mesh": str(args.mesh)}))
+    else:
+        print(f"backend: {backend!r}")
+        print("force  (N):   " + "  ".join(f"{f: .6g}" for f in force))
+        print("torque (N m): " + "  ".join(f"{t: .6g}" for t in torque))
+    return 0
+
+
+def _cmd_backends(args) -> int:
+    import rft
+
+    backends = rft.list_backends()
+    items = backends.items() if isinstance(backends, dict) else ((b, "") for b in backends)
+    for name, description in items:
+        print(f"{name:12s} {description}")
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    from rft.demo import run_demo
+
+    run_demo(out=args.out)
+    return 0
+
+
+def _cmd_mpm(argv) -> int:
+    try:
+        from solvers.plasticity.cli import main as mpm_main
+    except ImportError as err:  # the solver's CLI is optional to the engine
+        raise SystemExit(f"rft mpm: the plasticity solver CLI is not available ({err})")
+    return mpm_main(argv) or 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="rft", description="Granular resistive force theory.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    force = sub.add_parser("force", help="force and torque on a mesh in one pose")
+    force.add_argument("mesh", help="mesh file (STL, OBJ, PLY, ...), body frame in metres")
+    force.add_argument("--backend", default="rft3d", help="RFP backend name (see `rft backends`)")
+    force.add_argument("-p", "--param", action="append", metavar="KEY=VALUE",
+                       help="backend parameter, repeatable (e.g. -p zeta=1e6)")
+    force.add_argument("--position", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
+                       help="world position of the body origin (m)")
+    force.add_argument("--velocity", nargs=3, type=float, required=True,
+                       metavar=("VX", "VY", "VZ"), help="velocity of the body origin (m/s)")
+    force.add_argument("--angular-velocity", nargs=3, type=float, default=(0.0, 0.0, 0.0),
+                       metavar=("WX", "WY", "WZ"), help="angular velocity (rad/s), world frame")
+    force.add_argument("--rotation", nargs=9, type=float, metavar="R",
+                       help="rotation matrix, 9 numbers row by row")
+    force.add_argument("--quaternion", nargs=4, type=float, metavar=("W", "X", "Y", "Z"),
+                       help="rotation as a unit quaternion (w, x, y, z)")
+    force.add_argument("--origin", nargs=3, type=float, default=None, metavar=("OX", "OY", "OZ"),
+                       help="torque reference point in the mesh frame (default: mesh origin)")
+    force.add_argument("--surface", type=float, default=0.0, help="free-surface height (m)")
+    force.add_argument("--occlusion", action="store_true", help="drop shadowed faces")
+    force.add_argument("--json", action="store_true", help="print JSON")
+    force.set_defaults(func=_cmd_force)
+
+    backends = sub.add_parser("backends", help="list the installed RFP backends")
+    backends.set_defaults(func=_cmd_backends)
+
+    demo = sub.add_parser("demo", help="run the demonstration on shipped defaults")
+    demo.add_argument("--out", default="rft-demo", help="folder for the demo's outputs")
+    demo.set_defaults(func=_cmd_demo)
+
+    sub.add_parser("mpm", help="plasticity solver: runs and pictures", add_help=False)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] == "mpm":
+        return _cmd_mpm(argv[1:])
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, TypeError, FileNotFoundError, KeyError) as err:
+        # Bad input reaches the user as one clear line, not a traceback.
+        print(f"rft {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
