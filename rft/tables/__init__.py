@@ -1,0 +1,44 @@
+"""RFP tables: HDF5 files of alpha(beta, gamma) computed by the plasticity solver.
+
+* :mod:`rft.tables.schema` -- the file layout, reading, writing and validation
+  (:func:`read_table`, :func:`create_table`, :class:`RFPTable`, :class:`TableError`);
+* :mod:`rft.tables.fit` -- least-squares fit of a table to the Li 2013 Fourier form;
+* :mod:`rft.tables.plot` -- alpha_x / alpha_z maps next to the Li generic fit;
+* :mod:`rft.tables.cli` -- ``rft tables generate | show | fit | plot``;
+* :func:`find_table` -- shipped tables by name (the repository's top-level ``tables/`` folder).
+
+The table backend is :class:`rft.backends.table.TableBackend`; the generation job is
+:func:`solvers.sweep.generate`.
+"""
+
+from importlib import import_module
+
+_LAZY = {
+    "RFPTable": "rft.tables.schema",
+    "TableError": "rft.tables.schema",
+    "read_table": "rft.tables.schema",
+    "create_table": "rft.tables.schema",
+    "write_table": "rft.tables.schema",
+    "angle_grid": "rft.tables.schema",
+    "find_table": "rft.tables.shipped",
+    "shipped_tables": "rft.tables.shipped",
+    "fit_fourier": "rft.tables.fit",
+    "FourierFit": "rft.tables.fit",
+    "plot_table": "rft.tables.plot",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name):
+    try:
+        module = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'rft.tables' has no attribute {name!r}") from None
+    value = getattr(import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

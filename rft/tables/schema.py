@@ -1,0 +1,605 @@
+"""HDF5 layout of an RFP table: reading, writing, validation.
+
+One file holds alpha(beta, gamma) for one medium and one solver setting, on the Li 2013 square
+beta, gamma in [-pi/2, pi/2] (angles of shared/reference/rft_laws.md section 2, as computed by
+:mod:`rft.angles`)::
+
+    /beta        (nb,)        float64  dimension scale, rad, strictly increasing
+    /gamma       (ng,)        float64  dimension scale, rad, strictly increasing
+    /component   (2,)         str      dimension scale: "x", "z"
+    /alpha       (nb, ng, 2)  float64  N/m^3, (alpha_x, alpha_z); NaN unless the case is done
+    /stderr      (nb, ng, 2)  float64  N/m^3, standard error of the steady mean; NaN if unknown
+    /status      (nb, ng)     int8     0 pending, 1 done, 2 failed (CF flag_values/meanings)
+    /error       (nb, ng)     S512     UTF-8 error message of a failed case, else empty
+    /wall_time   (nb, ng)     float64  s, wall time of the last attempt; NaN if none
+    /attempts    (nb, ng)     int16    attempts so far
+
+The traction per unit depth on a leading element is ``-alpha_x r_hat + alpha_z z_hat``.
+Root attributes: ``schema`` (= :data:`SCHEMA`), ``schema_version``, ``units``, the medium
+(``mu_c``, ``rho_c`` in kg/m^3, ``g`` in m/s^2), ``settings`` (JSON of every solver setting, also
+one ``solver.<name>`` attribute each for people browsing the file), ``case_function``,
+``rft_version``, ``git_commit``, ``created`` and ``modified`` (ISO 8601, UTC).
+
+Because each angle axis is an HDF5 dimension scale, ``xarray.open_dataset(path,
+engine="h5netcdf")`` opens the file with named coordinates.
+
+Crash safety: every dataset is contiguous, fixed-size and written in full when the file is
+created, so recording a finished case (:class:`TableWriter`) only overwrites raw bytes in place
+and never touches HDF5 metadata; the case's status byte is written last, then the file is
+flushed. A job killed at any moment (kill -9) leaves a readable file in which every case marked
+done is complete. Error messages are fixed-length strings for the same reason (a variable-length
+string would write to the HDF5 heap, which is metadata).
+"""
+
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["SCHEMA", "SCHEMA_VERSION", "PENDING", "DONE", "FAILED", "STATUS_NAMES",
+           "TableError", "RFPTable", "TableWriter", "angle_grid", "create_table",
+           "read_table", "write_table", "provenance"]
+
+SCHEMA = "granular-rft/rfp-table"
+SCHEMA_VERSION = 1
+PENDING, DONE, FAILED = 0, 1, 2
+STATUS_NAMES = {PENDING: "pending", DONE: "done", FAILED: "failed"}
+ERROR_LENGTH = 512  # bytes kept of an error message
+ANGLE_TOL = 1e-9  # rad: how far an axis end may sit from +-pi/2 and still cover the square
+
+_DATASETS = ("beta", "gamma", "component", "alpha", "stderr", "status", "error", "wall_time",
+             "attempts")
+_REQUIRED_ATTRS = ("schema", "schema_version", "mu_c", "rho_c", "g", "settings")
+
+
+class TableError(ValueError):
+    """A file that is not a valid RFP table (corrupt, wrong schema, bad or incomplete data)."""
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+def provenance() -> dict:
+    """Code version of this run: ``rft_version`` and ``git_commit`` ("unknown" outside git)."""
+    import rft
+
+    commit = "unknown"
+    repo = Path(rft.__file__).resolve().parent.parent
+    try:
+        out = subprocess.run(["git", "-C", str(repo), "describe", "--always", "--dirty",
+                              "--abbrev=40"], capture_output=True, text=True, timeout=5)
+        if out.returncode == 0 and out.stdout.strip():
+            commit = out.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass  # no git on this machine: the version number still identifies a release
+    return {"rft_version": rft.__version__, "git_commit": commit}
+
+
+def angle_grid(beta_step: float, gamma_step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Uniform grids over the Li square [-90, 90] deg, in radians.
+
+    Parameters
+    ----------
+    beta_step, gamma_step : float
+        Steps in degrees; each must divide 180.
+
+    Returns
+    -------
+    beta : (180 / beta_step + 1,) float
+    gamma : (180 / gamma_step + 1,) float
+    """
+    axes = []
+    for label, step in (("beta_step", beta_step), ("gamma_step", gamma_step)):
+        count = 180.0 / step if step > 0 else math.nan
+        if not (math.isfinite(count) and abs(count - round(count)) < 1e-9 and count >= 1):
+            raise ValueError(f"{label} must be a positive number of degrees that divides 180, "
+                             f"got {step!r}")
+        axes.append(np.deg2rad(np.linspace(-90.0, 90.0, int(round(count)) + 1)))
+    return axes[0], axes[1]
+
+
+def _canonical(settings: dict) -> str:
+    """Settings as canonical JSON (sorted keys): what is stored and what is compared."""
+    try:
+        return json.dumps(settings, sort_keys=True, allow_nan=False)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"solver settings must be JSON numbers, strings, booleans or None: "
+                         f"{err}") from None
+
+
+@dataclass
+class RFPTable:
+    """An RFP table in memory.
+
+    Attributes
+    ----------
+    beta : (nb,) float
+        Plate angles (rad), strictly increasing.
+    gamma : (ng,) float
+        Motion angles (rad), strictly increasing.
+    alpha : (nb, ng, 2) float
+        (alpha_x, alpha_z) in N/m^3; NaN where the case is not done.
+    stderr : (nb, ng, 2) float
+        Standard errors (N/m^3); NaN where unknown.
+    status : (nb, ng) int8
+        :data:`PENDING`, :data:`DONE` or :data:`FAILED`.
+    error : (nb, ng) object
+        Error message (str) of failed cases, "" elsewhere.
+    wall_time : (nb, ng) float
+        Wall time (s) of the last attempt; NaN if never run.
+    attempts : (nb, ng) int
+        Attempts so far.
+    medium : dict
+        ``mu_c``, ``rho_c`` (kg/m^3), ``g`` (m/s^2).
+    settings : dict
+        Every solver setting, as recorded.
+    attrs : dict
+        All root attributes of the file.
+    path : str or None
+        Where it was read from.
+    """
+
+    beta: np.ndarray
+    gamma: np.ndarray
+    alpha: np.ndarray
+    stderr: np.ndarray
+    status: np.ndarray
+    error: np.ndarray
+    wall_time: np.ndarray
+    attempts: np.ndarray
+    medium: dict
+    settings: dict
+    attrs: dict = field(default_factory=dict)
+    path: str | None = None
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(nb, ng)."""
+        return self.status.shape
+
+    @property
+    def counts(self) -> dict:
+        """Number of cases by status name: ``{"done": ., "failed": ., "pending": .}``."""
+        return {name: int(np.count_nonzero(self.status == code))
+                for code, name in STATUS_NAMES.items()}
+
+    @property
+    def complete(self) -> bool:
+        """Whether every case is done."""
+        return bool(np.all(self.status == DONE))
+
+    def problems(self, *, require_complete: bool = False) -> list[str]:
+        """Everything wrong with the table, one message each (empty list: valid)."""
+        return _problems(self, require_complete)
+
+    def validate(self, *, require_complete: bool = False) -> "RFPTable":
+        """Raise :class:`TableError` listing every problem; return self when valid.
+
+        Parameters
+        ----------
+        require_complete : bool
+            Also reject pending and failed cases.
+        """
+        problems = self.problems(require_complete=require_complete)
+        if problems:
+            where = f"{self.path}: " if self.path else ""
+            raise TableError(where + "invalid RFP table:\n  - " + "\n  - ".join(problems))
+        return self
+
+    def summary(self) -> str:
+        """A few lines for ``rft tables show``."""
+        return _summary(self)
+
+
+def _where(table: RFPTable, mask: np.ndarray, limit: int = 3) -> str:
+    """The first cases of ``mask`` as '(beta, gamma) deg' text."""
+    cells = np.argwhere(mask)[:limit]
+    text = ", ".join(f"({math.degrees(table.beta[i]):.4g}, {math.degrees(table.gamma[j]):.4g})"
+                     for i, j in cells)
+    more = int(np.count_nonzero(mask)) - len(cells)
+    return text + (f" and {more} more" if more > 0 else "")
+
+
+def _axis_problems(name: str, axis: np.ndarray) -> list[str]:
+    if axis.ndim != 1 or axis.size < 2:
+        return [f"{name} must be a 1-d axis of at least 2 angles, got shape {axis.shape}"]
+    if not np.all(np.isfinite(axis)):
+        return [f"{name} has non-finite angles"]
+    problems = []
+    if not np.all(np.diff(axis) > 0):
+        problems.append(f"{name} is not strictly increasing")
+    if axis[0] > -math.pi / 2 + ANGLE_TOL or axis[-1] < math.pi / 2 - ANGLE_TOL:
+        problems.append(f"{name} covers [{math.degrees(axis[0]):.6g}, "
+                        f"{math.degrees(axis[-1]):.6g}] deg, not the whole [-90, 90] deg "
+                        f"(angles are in radians)")
+    elif axis[0] < -math.pi / 2 - ANGLE_TOL or axis[-1] > math.pi / 2 + ANGLE_TOL:
+        problems.append(f"{name} reaches outside [-90, 90] deg (angles are in radians)")
+    return problems
+
+
+def _problems(t: RFPTable, require_complete: bool) -> list[str]:
+    problems = _axis_problems("beta", t.beta) + _axis_problems("gamma", t.gamma)
+    nb, ng = t.beta.size, t.gamma.size
+    shapes = {"alpha": (nb, ng, 2), "stderr": (nb, ng, 2), "status": (nb, ng),
+              "error": (nb, ng), "wall_time": (nb, ng), "attempts": (nb, ng)}
+    bad_shapes = [f"{k} has shape {getattr(t, k).shape}, expected {s} (beta, gamma"
+                  f"{', component' if len(s) == 3 else ''})"
+                  for k, s in shapes.items() if getattr(t, k).shape != s]
+    if bad_shapes:
+        return problems + bad_shapes  # the checks below index by case
+    unknown = ~np.isin(t.status, list(STATUS_NAMES))
+    if unknown.any():
+        problems.append(f"status has values other than 0 (pending), 1 (done), 2 (failed) "
+                        f"at {_where(t, unknown)}")
+    done, failed = t.status == DONE, t.status == FAILED
+    not_finite = done & ~np.all(np.isfinite(t.alpha), axis=-1)
+    if not_finite.any():
+        problems.append(f"done cases with NaN or infinite alpha at (beta, gamma) = "
+                        f"{_where(t, not_finite)} deg")
+    numbers = ~done & ~unknown & np.any(~np.isnan(t.alpha), axis=-1)
+    if numbers.any():
+        problems.append(f"cases not done hold alpha values (a failed or pending case must be "
+                        f"NaN) at {_where(t, numbers)} deg")
+    for key, unit in (("mu_c", ""), ("rho_c", " kg/m^3"), ("g", " m/s^2")):
+        value = t.medium.get(key)
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+            problems.append(f"medium attribute {key} must be a positive number{unit}, "
+                            f"got {value!r}")
+    if require_complete and not done.all():
+        counts = t.counts
+        text = (f"incomplete table: {counts['pending']} pending and {counts['failed']} failed "
+                f"of {done.size} cases (pass allow_incomplete=True to use it anyway)")
+        if failed.any():
+            first = tuple(np.argwhere(failed)[0])
+            text += f"; first failure at {_where(t, failed, 1)} deg: {t.error[first]}"
+        problems.append(text)
+    return problems
+
+
+def _summary(t: RFPTable) -> str:
+    counts = t.counts
+    nb, ng = t.shape
+    lines = [f"RFP table {t.path or ''}".rstrip(),
+             f"  schema      {t.attrs.get('schema')} v{t.attrs.get('schema_version')}",
+             f"  medium      mu_c = {t.medium.get('mu_c')}, rho_c = {t.medium.get('rho_c')} "
+             f"kg/m^3, g = {t.medium.get('g')} m/s^2",
+             f"  grid        beta {nb} x gamma {ng}: beta "
+             f"[{math.degrees(t.beta[0]):.4g}, {math.degrees(t.beta[-1]):.4g}] deg, "
+             f"gamma [{math.degrees(t.gamma[0]):.4g}, {math.degrees(t.gamma[-1]):.4g}] deg",
+             f"  cases       {counts['done']} done, {counts['failed']} failed, "
+             f"{counts['pending']} pending of {t.status.size}"]
+    done = t.status == DONE
+    if done.any():
+        ax, az = t.alpha[..., 0][done], t.alpha[..., 1][done]
+        lines.append(f"  alpha_x     [{ax.min():.4g}, {ax.max():.4g}] N/m^3")
+        lines.append(f"  alpha_z     [{az.min():.4g}, {az.max():.4g}] N/m^3")
+        rel = t.stderr[done] / np.maximum(np.abs(t.alpha[done]).max(), 1e-300)
+        if np.isfinite(rel).any():
+            lines.append(f"  stderr      up to {np.nanmax(rel):.3g} of max |alpha|")
+        wall = t.wall_time[done]
+        if np.isfinite(wall).any():
+            lines.append(f"  wall time   {np.nansum(wall):.4g} s in all, "
+                         f"{np.nanmean(wall):.4g} s a case")
+    lines.append("  settings    " + (", ".join(f"{k}={v}" for k, v in t.settings.items())
+                                     or "(none)"))
+    for key in ("case_function", "rft_version", "git_commit", "created", "modified"):
+        if key in t.attrs:
+            lines.append(f"  {key:11s} {t.attrs[key]}")
+    failed = np.argwhere(t.status == FAILED)
+    for i, j in failed[:5]:
+        lines.append(f"  failed at ({math.degrees(t.beta[i]):.4g}, "
+                     f"{math.degrees(t.gamma[j]):.4g}) deg: {t.error[i, j]}")
+    if len(failed) > 5:
+        lines.append(f"  ... and {len(failed) - 5} more failed cases")
+    problems = t.problems()
+    lines.append("  valid       " + ("yes" if not problems else "NO: " + "; ".join(problems)))
+    return "\n".join(lines)
+
+
+# ------------------------------------------------------------------------------- writing
+
+def _attach(dataset, scales):
+    for axis, scale in enumerate(scales):
+        dataset.dims[axis].attach_scale(scale)
+
+
+def create_table(path, beta, gamma, *, medium: dict, settings: dict, case_function: str = "",
+                 attrs: dict | None = None, overwrite: bool = False) -> None:
+    """Create a table file with every case pending.
+
+    Parameters
+    ----------
+    path : str or path-like
+        New HDF5 file.
+    beta : (nb,) float
+        Plate angles (rad), strictly increasing, covering [-pi/2, pi/2].
+    gamma : (ng,) float
+        Motion angles (rad), likewise.
+    medium : dict
+        ``mu_c``, ``rho_c`` (kg/m^3), ``g`` (m/s^2).
+    settings : dict
+        Every solver setting (JSON scalars), recorded as given.
+    case_function : str
+        Qualified name of the function that computes a case (provenance).
+    attrs : dict, optional
+        Extra root attributes.
+    overwrite : bool
+        Replace an existing file; otherwise an existing file is an error.
+    """
+    import h5py
+
+    beta, gamma = np.asarray(beta, dtype=float), np.asarray(gamma, dtype=float)
+    problems = _axis_problems("beta", beta) + _axis_problems("gamma", gamma)
+    if problems:
+        raise ValueError("; ".join(problems))
+    nb, ng = beta.size, gamma.size
+    settings_json = _canonical(settings)
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise FileExistsError(f"{path} exists (pass overwrite=True to replace it)")
+    with h5py.File(path, "w") as f:
+        scales = []
+        for name, axis, text in (("beta", beta, "plate angle (attack angle)"),
+                                 ("gamma", gamma, "motion angle (intrusion angle)")):
+            d = f.create_dataset(name, data=axis)
+            d.make_scale(name)
+            d.attrs.update(units="rad", long_name=text,
+                           convention="shared/reference/rft_laws.md section 2 (rft.angles)")
+            scales.append(d)
+        comp = f.create_dataset("component", data=np.array(["x", "z"], dtype=h5py.string_dtype()))
+        comp.make_scale("component")
+        comp.attrs["long_name"] = "traction per depth = -alpha_x r_hat + alpha_z z_hat"
+        scales.append(comp)
+        # Every dataset written in full now, so that recording a case later never allocates.
+        for name, data, unit, text in (
+                ("alpha", np.full((nb, ng, 2), np.nan), "N/m^3", "resistive force plot"),
+                ("stderr", np.full((nb, ng, 2), np.nan), "N/m^3",
+                 "standard error of the steady mean")):
+            d = f.create_dataset(name, data=data)
+            d.attrs.update(units=unit, long_name=text)
+            _attach(d, scales)
+        status = f.create_dataset("status", data=np.zeros((nb, ng), dtype="i1"))
+        status.attrs.update(flag_values=np.array([PENDING, DONE, FAILED], dtype="i1"),
+                            flag_meanings="pending done failed", long_name="case status")
+        error = f.create_dataset("error", data=np.zeros((nb, ng), dtype=f"S{ERROR_LENGTH}"))
+        error.attrs.update(long_name="error message of a failed case (UTF-8)")
+        wall = f.create_dataset("wall_time", data=np.full((nb, ng), np.nan))
+        wall.attrs.update(units="s", long_name="wall time of the last attempt")
+        attempts = f.create_dataset("attempts", data=np.zeros((nb, ng), dtype="i2"))
+        attempts.attrs.update(long_name="attempts so far")
+        for d in (status, error, wall, attempts):
+            _attach(d, scales[:2])
+        stamp = _now()
+        f.attrs.update(schema=SCHEMA, schema_version=SCHEMA_VERSION, units="N/m^3",
+                       title="granular RFT resistive force plot table",
+                       mu_c=float(medium["mu_c"]), rho_c=float(medium["rho_c"]),
+                       g=float(medium["g"]), settings=settings_json,
+                       case_function=case_function, created=stamp, modified=stamp,
+                       **provenance())
+        for key, value in settings.items():
+            if value is not None:  # HDF5 attributes cannot hold None; the JSON keeps it
+                f.attrs[f"solver.{key}"] = value
+        for key, value in (attrs or {}).items():
+            f.attrs[key] = value
+
+
+def write_table(path, beta, gamma, alpha, *, medium: dict, settings: dict,
+                stderr=None, wall_time=None, case_function: str = "",
+                overwrite: bool = False) -> None:
+    """Write a complete table from arrays (every case done).
+
+    Parameters
+    ----------
+    path : str or path-like
+        New HDF5 file.
+    beta : (nb,) float
+    gamma : (ng,) float
+        Axes (rad), as in :func:`create_table`.
+    alpha : (nb, ng, 2) float
+        (alpha_x, alpha_z) in N/m^3, finite.
+    medium, settings, case_function, overwrite
+        As in :func:`create_table`.
+    stderr : (nb, ng, 2) float, optional
+    wall_time : (nb, ng) float, optional
+    """
+    import h5py
+
+    alpha = np.asarray(alpha, dtype=float)
+    shape = (np.size(beta), np.size(gamma), 2)
+    if alpha.shape != shape:
+        raise ValueError(f"alpha must have shape {shape} (beta, gamma, component), "
+                         f"got {alpha.shape}")
+    if not np.all(np.isfinite(alpha)):
+        raise ValueError("alpha must be finite: a table written complete has every case done")
+    create_table(path, beta, gamma, medium=medium, settings=settings,
+                 case_function=case_function, overwrite=overwrite)
+    with h5py.File(path, "r+") as f:
+        f["alpha"][...] = alpha
+        if stderr is not None:
+            f["stderr"][...] = stderr
+        if wall_time is not None:
+            f["wall_time"][...] = wall_time
+        f["attempts"][...] = 1
+        f["status"][...] = DONE
+
+
+class TableWriter:
+    """Records cases into an existing table file, one at a time, each flushed to disk.
+
+    The only writer of a file while a job runs (HDF5 files must have one writer). Use as a
+    context manager::
+
+        with TableWriter(path) as w:
+            w.done(i, j, alpha=(ax, az), stderr=(sx, sz), wall_time=12.3)
+            w.failed(k, l, error="ValueError: ...", wall_time=0.5)
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file made by :func:`create_table`.
+    """
+
+    def __init__(self, path):
+        import h5py
+
+        self.path = Path(path)
+        try:
+            self._file = h5py.File(self.path, "r+")
+        except OSError as err:
+            raise TableError(f"{self.path}: cannot open for writing ({err}); is another job "
+                             f"writing it?") from None
+        self._alpha, self._stderr = self._file["alpha"], self._file["stderr"]
+        self._status, self._error = self._file["status"], self._file["error"]
+        self._wall, self._attempts = self._file["wall_time"], self._file["attempts"]
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def touch(self, **attrs) -> None:
+        """Set ``modified`` (and any given root attributes) now, before cases are written."""
+        self._file.attrs["modified"] = _now()
+        for key, value in attrs.items():
+            self._file.attrs[key] = value
+        self._file.flush()
+
+    def _record(self, i, j, alpha, stderr, status, error, wall_time):
+        # Status last: a kill between these writes leaves the case pending, never half done.
+        self._alpha[i, j] = alpha
+        self._stderr[i, j] = stderr
+        self._error[i, j] = error.encode("utf-8", "replace")[:ERROR_LENGTH]
+        self._wall[i, j] = wall_time
+        self._attempts[i, j] = int(self._attempts[i, j]) + 1
+        self._status[i, j] = status
+        self._file.flush()
+
+    def done(self, i: int, j: int, *, alpha, stderr=(math.nan, math.nan),
+             wall_time: float = math.nan) -> None:
+        """Record case (beta[i], gamma[j]) as done.
+
+        Parameters
+        ----------
+        alpha : (2,) float
+            (alpha_x, alpha_z) in N/m^3; must be finite.
+        stderr : (2,) float
+            Standard errors, N/m^3 (NaN if unknown).
+        wall_time : float
+            Seconds.
+        """
+        alpha = np.asarray(alpha, dtype=float)
+        if alpha.shape != (2,) or not np.all(np.isfinite(alpha)):
+            raise ValueError(f"a done case needs a finite (alpha_x, alpha_z), got {alpha}")
+        self._record(i, j, alpha, np.asarray(stderr, dtype=float), DONE, "", wall_time)
+
+    def failed(self, i: int, j: int, *, error: str, wall_time: float = math.nan) -> None:
+        """Record case (beta[i], gamma[j]) as failed with its error message (alpha stays NaN)."""
+        nan2 = np.full(2, np.nan)
+        self._record(i, j, nan2, nan2, FAILED, error or "failed (no message)", wall_time)
+
+    def close(self) -> None:
+        if self._file.id.valid:
+            self._file.close()
+
+
+# ------------------------------------------------------------------------------- reading
+
+def _decode(value):
+    return value.decode("utf-8", "replace") if isinstance(value, bytes) else value
+
+
+def _attr(value):
+    """HDF5 attribute to a plain Python value."""
+    value = _decode(value)
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def read_table(path, *, validate: bool = True, require_complete: bool = False) -> RFPTable:
+    """Read and (by default) validate an RFP table file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        HDF5 file.
+    validate : bool
+        Check the contents (shapes, axes, NaN in done cases, medium); a file that is not a
+        table at all (not HDF5, truncated, missing datasets, another schema) is always rejected.
+    require_complete : bool
+        Also reject pending and failed cases.
+
+    Returns
+    -------
+    RFPTable
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    TableError
+        Anything else wrong, with every problem named.
+    """
+    import h5py
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"RFP table {path} does not exist")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as err:
+        raise TableError(f"{path}: not a readable HDF5 file (truncated or corrupt?): "
+                         f"{err}") from None
+    try:
+        with f:
+            table = _read_open(f, path)
+    except OSError as err:  # raw data past the end of a truncated file, broken metadata
+        raise TableError(f"{path}: unreadable HDF5 data (truncated or corrupt?): {err}") from None
+    if validate:
+        table.validate(require_complete=require_complete)
+    return table
+
+
+def _read_open(f, path) -> RFPTable:
+    attrs = {key: _attr(value) for key, value in f.attrs.items()}
+    if attrs.get("schema") != SCHEMA:
+        raise TableError(f"{path}: not an RFP table (root attribute schema is "
+                         f"{attrs.get('schema')!r}, expected {SCHEMA!r})")
+    if attrs.get("schema_version") != SCHEMA_VERSION:
+        raise TableError(f"{path}: RFP table schema version {attrs.get('schema_version')!r} "
+                         f"is not supported (this code reads version {SCHEMA_VERSION})")
+    import h5py
+
+    missing = [name for name in _DATASETS if not isinstance(f.get(name), h5py.Dataset)]
+    missing_attrs = [key for key in _REQUIRED_ATTRS if key not in attrs]
+    if missing or missing_attrs:
+        raise TableError(f"{path}: wrong schema: missing datasets {missing}, missing root "
+                         f"attributes {missing_attrs}")
+    try:
+        settings = json.loads(attrs["settings"])
+    except (TypeError, ValueError) as err:
+        raise TableError(f"{path}: root attribute 'settings' is not JSON: {err}") from None
+    if not isinstance(settings, dict):
+        raise TableError(f"{path}: root attribute 'settings' must be a JSON object")
+    data = {name: f[name][()] for name in _DATASETS if name != "component"}
+    component = [_decode(c) for c in f["component"][()]]
+    if component != ["x", "z"]:
+        raise TableError(f"{path}: component axis is {component}, expected ['x', 'z']")
+    error = np.vectorize(_decode, otypes=[object])(data["error"]) if data["error"].size else \
+        np.empty(data["error"].shape, dtype=object)
+    return RFPTable(beta=np.asarray(data["beta"], float), gamma=np.asarray(data["gamma"], float),
+                    alpha=np.asarray(data["alpha"], float),
+                    stderr=np.asarray(data["stderr"], float),
+                    status=np.asarray(data["status"]), error=error,
+                    wall_time=np.asarray(data["wall_time"], float),
+                    attempts=np.asarray(data["attempts"]),
+                    medium={k: attrs[k] for k in ("mu_c", "rho_c", "g")},
+                    settings=settings, attrs=attrs, path=str(path))

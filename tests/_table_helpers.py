@@ -1,0 +1,63 @@
+"""Shared helpers of the table tests: Li-fit tables and slow numpy oracles."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rft.tables.schema import angle_grid, write_table
+
+MEDIUM = {"mu_c": 0.38, "rho_c": 1638.0, "g": 9.81}
+ZETA = 2.0e5  # N/m^3: any medium scale; the Li generic fit times this fills the tables
+
+
+def li_values(beta, gamma, zeta=ZETA):
+    """(nb, ng, 2) Li 2013 generic fit times zeta on the grid beta x gamma."""
+    from rft.backends.li2013 import rfp
+
+    b, g = np.meshgrid(beta, gamma, indexing="ij")
+    ax, az = rfp(b, g)
+    return zeta * np.stack([ax, az], axis=-1)
+
+
+def li_table(path, step=5.0, zeta=ZETA, settings=None):
+    """Write a complete table of the Li generic fit; returns (beta, gamma, values)."""
+    beta, gamma = angle_grid(step, step)
+    values = li_values(beta, gamma, zeta)
+    write_table(path, beta, gamma, values, medium=MEDIUM,
+                settings=settings if settings is not None else {"source": "li2013 generic"},
+                case_function="tests li2013 generic fit")
+    return beta, gamma, values
+
+
+def leading_elements(m, rng):
+    """(m, 3) unit normals and (m, 3) velocities with n . v > 0, with the special cases mixed in:
+    downward and upward normals, horizontal normals, vertical velocities, in-plane elements."""
+    n = rng.normal(size=(m, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    v = rng.normal(size=(m, 3)) * rng.uniform(1e-3, 1.0, size=(m, 1))
+    k = m // 8
+    n[:k] = [0.0, 0.0, -1.0]                                       # horizontal plate, bottom
+    n[k:2 * k] = [0.0, 0.0, 1.0]                                   # top face
+    n[2 * k:3 * k, 2] = 0.0                                        # vertical plates
+    n[2 * k:3 * k] /= np.linalg.norm(n[2 * k:3 * k], axis=1)[:, None]
+    v[3 * k:4 * k, :2] = 0.0                                       # vertical motion
+    # normals in the plane of the motion (n_theta = 0), where the Li form is the law itself
+    v_h = v[4 * k:5 * k, :2] / np.linalg.norm(v[4 * k:5 * k, :2], axis=1)[:, None]
+    a, c = rng.normal(size=(2, k, 1))
+    n[4 * k:5 * k] = np.column_stack([a * v_h, c])
+    n[4 * k:5 * k] /= np.linalg.norm(n[4 * k:5 * k], axis=1)[:, None]
+    flip = np.einsum("ij,ij->i", n, v) < 0
+    v[flip] *= -1.0
+    keep = np.abs(np.einsum("ij,ij->i", n, v)) > 1e-9 * np.linalg.norm(v, axis=1)
+    return n[keep], v[keep]
+
+
+def alpha_reference(normals, velocities, rfp):
+    """Slow numpy oracle of a table backend's alpha: angles and frame from rft.angles, the law
+    rfp(beta, gamma) -> (alpha_x, alpha_z), traction -alpha_x r_hat + alpha_z z_hat."""
+    from rft.angles import element_angles, local_frame
+
+    beta, gamma, _ = element_angles(normals, velocities)
+    r_hat, _, z_hat = local_frame(normals, velocities)
+    ax, az = rfp(beta, gamma)
+    return -ax[:, None] * r_hat + az[:, None] * z_hat

@@ -1,0 +1,193 @@
+"""HDF5 RFP tables: layout, round trip, xarray, and rejection of corrupt or wrong files."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from _table_helpers import MEDIUM, li_table
+from rft.tables.schema import (
+    DONE, FAILED, PENDING, SCHEMA, TableError, TableWriter, angle_grid, create_table,
+    read_table, write_table)
+
+
+@pytest.fixture
+def table_file(tmp_path):
+    path = tmp_path / "li.h5"
+    li_table(path, step=15.0, settings={"length": 0.04, "thickness": None, "speed": 0.1})
+    return path
+
+
+def test_angle_grid_spans_square_in_radians():
+    beta, gamma = angle_grid(15, 10)
+    assert beta.shape == (13,) and gamma.shape == (19,)
+    assert beta[0] == -math.pi / 2 and beta[-1] == math.pi / 2
+    assert np.allclose(np.diff(gamma), math.radians(10))
+    for bad in (0, -5, 7, float("nan")):
+        with pytest.raises(ValueError, match="divides 180"):
+            angle_grid(bad, 10)
+
+
+def test_round_trip(table_file):
+    t = read_table(table_file, require_complete=True)
+    assert t.shape == (13, 13) and t.complete and t.counts == {"done": 169, "failed": 0,
+                                                               "pending": 0}
+    assert t.medium == MEDIUM
+    assert t.settings == {"length": 0.04, "thickness": None, "speed": 0.1}
+    assert t.attrs["schema"] == SCHEMA and t.attrs["rft_version"]
+    assert t.attrs["git_commit"] and t.attrs["created"].endswith("+00:00")
+    with h5py.File(table_file) as f:
+        assert f["alpha"].attrs["units"] == "N/m^3" and f["beta"].attrs["units"] == "rad"
+        assert f.attrs["solver.length"] == 0.04 and json.loads(f.attrs["settings"])["speed"]
+        # contiguous datasets: recording a case never allocates (crash safety)
+        assert all(f[k].chunks is None for k in ("alpha", "status", "error"))
+
+
+def test_xarray_opens_with_named_coordinates(table_file):
+    xr = pytest.importorskip("xarray")
+    pytest.importorskip("h5netcdf")
+    with xr.open_dataset(table_file, engine="h5netcdf") as ds:
+        assert ds["alpha"].dims == ("beta", "gamma", "component")
+        assert ds["status"].dims == ("beta", "gamma")
+        assert list(ds["component"].values) == ["x", "z"]
+        assert ds["beta"].attrs["units"] == "rad"
+        assert float(ds["beta"][0]) == pytest.approx(-math.pi / 2)
+        t = read_table(table_file)
+        value = ds["alpha"].sel(beta=t.beta[3], gamma=t.gamma[5], component="z")
+        assert float(value) == t.alpha[3, 5, 1]
+        assert ds.attrs["mu_c"] == 0.38
+
+
+def test_writer_records_done_and_failed_cases(tmp_path):
+    path = tmp_path / "t.h5"
+    beta, gamma = angle_grid(45, 45)
+    create_table(path, beta, gamma, medium=MEDIUM, settings={"a": 1})
+    with TableWriter(path) as w:
+        w.done(0, 1, alpha=(1.0, 2.0), stderr=(0.1, 0.2), wall_time=3.0)
+        w.failed(2, 2, error="RuntimeError: diverged", wall_time=0.5)
+        w.failed(2, 2, error="RuntimeError: again")
+        with pytest.raises(ValueError, match="finite"):
+            w.done(1, 1, alpha=(math.nan, 1.0))
+    t = read_table(path)
+    assert t.status[0, 1] == DONE and t.status[2, 2] == FAILED and t.status[1, 1] == PENDING
+    assert t.alpha[0, 1].tolist() == [1.0, 2.0] and t.stderr[0, 1].tolist() == [0.1, 0.2]
+    assert t.wall_time[0, 1] == 3.0 and t.attempts[2, 2] == 2 and t.attempts[1, 1] == 0
+    assert np.isnan(t.alpha[2, 2]).all()  # failed: never a number
+    assert t.error[2, 2] == "RuntimeError: again" and t.error[0, 1] == ""
+    assert "1 done, 1 failed, 23 pending" in t.summary()
+    with pytest.raises(TableError, match="incomplete table: 23 pending and 1 failed.*again"):
+        read_table(path, require_complete=True)
+
+
+def test_existing_file_is_not_overwritten(table_file):
+    beta, gamma = angle_grid(45, 45)
+    with pytest.raises(FileExistsError):
+        create_table(table_file, beta, gamma, medium=MEDIUM, settings={})
+
+
+def test_axes_must_cover_square(tmp_path):
+    with pytest.raises(ValueError, match="not the whole"):
+        write_table(tmp_path / "x.h5", np.linspace(-1, 1, 5), np.linspace(-1.6, 1.6, 3),
+                    np.zeros((5, 3, 2)), medium=MEDIUM, settings={})
+    beta, gamma = angle_grid(45, 45)
+    with pytest.raises(ValueError, match="shape"):
+        write_table(tmp_path / "y.h5", beta, gamma, np.zeros((5, 4, 2)), medium=MEDIUM,
+                    settings={})
+
+
+# ------------------------------------------------------------------ corrupt and wrong files
+
+def test_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        read_table(tmp_path / "nope.h5")
+
+
+def test_not_hdf5(tmp_path):
+    path = tmp_path / "text.h5"
+    path.write_text("beta,gamma,alpha\n0,0,1\n")
+    with pytest.raises(TableError, match="not a readable HDF5 file"):
+        read_table(path)
+
+
+def test_truncated_file(table_file):
+    data = table_file.read_bytes()
+    table_file.write_bytes(data[: len(data) // 2])
+    with pytest.raises(TableError, match="truncated or corrupt"):
+        read_table(table_file)
+
+
+def test_wrong_schema(tmp_path):
+    path = tmp_path / "other.h5"
+    with h5py.File(path, "w") as f:
+        f["alpha"] = np.zeros((3, 3, 2))
+    with pytest.raises(TableError, match="not an RFP table"):
+        read_table(path)
+
+
+def test_unsupported_version(table_file):
+    with h5py.File(table_file, "r+") as f:
+        f.attrs["schema_version"] = 99
+    with pytest.raises(TableError, match="version 99"):
+        read_table(table_file)
+
+
+def test_missing_dataset(table_file):
+    with h5py.File(table_file, "r+") as f:
+        del f["stderr"]
+    with pytest.raises(TableError, match=r"missing datasets \['stderr'\]"):
+        read_table(table_file)
+
+
+def test_wrong_shape(table_file):
+    with h5py.File(table_file, "r+") as f:
+        del f["alpha"]
+        f["alpha"] = np.zeros((13, 13, 3))
+    with pytest.raises(TableError, match=r"alpha has shape \(13, 13, 3\)"):
+        read_table(table_file)
+
+
+def test_nan_in_done_case(table_file):
+    with h5py.File(table_file, "r+") as f:
+        f["alpha"][4, 6, 1] = np.nan
+    with pytest.raises(TableError, match=r"NaN or infinite alpha at \(beta, gamma\) = "
+                                         r"\(-30, 0\) deg"):
+        read_table(table_file)
+    assert read_table(table_file, validate=False).alpha[4, 6, 0] != 0  # still inspectable
+
+
+def test_failed_case_holding_a_number(table_file):
+    with h5py.File(table_file, "r+") as f:
+        f["status"][0, 0] = FAILED
+    with pytest.raises(TableError, match="must be NaN"):
+        read_table(table_file)
+
+
+def test_bad_status_and_axes(table_file):
+    with h5py.File(table_file, "r+") as f:
+        f["status"][1, 1] = 7
+        f["beta"][2] = f["beta"][1]
+    with pytest.raises(TableError) as info:
+        read_table(table_file)
+    assert "other than 0" in str(info.value) and "strictly increasing" in str(info.value)
+
+
+def test_axes_in_degrees_are_caught(table_file):
+    with h5py.File(table_file, "r+") as f:
+        f["gamma"][...] = np.linspace(-90, 90, 13)
+    with pytest.raises(TableError, match="radians"):
+        read_table(table_file)
+
+
+def test_bad_medium_and_settings(table_file):
+    with h5py.File(table_file, "r+") as f:
+        f.attrs["rho_c"] = -1.0
+    with pytest.raises(TableError, match="rho_c must be a positive"):
+        read_table(table_file)
+    with h5py.File(table_file, "r+") as f:
+        f.attrs["settings"] = "{not json"
+    with pytest.raises(TableError, match="not JSON"):
+        read_table(table_file)
