@@ -1,0 +1,36 @@
+"""Frictional-plasticity MPM solver (plane strain) for granular resistive force plots.
+
+The material is the seed paper's (constant friction ``mu_c``, critical density ``rho_c``,
+hypoelastic Jaumann trial stress, radial return at constant pressure, opening rule); the scheme is
+explicit MPM with quadratic B-splines and APIC transfers, numba kernels in :mod:`.kernels`.
+
+Public API
+----------
+Material, GLASS_BEADS            material
+Bed, Intruder, Simulation        scenario
+Circle, Polygon, Plate, Union    intruder shapes (signed distance)
+rfp, RFPResult                   one resistive-force-plot case
+batch_means                      steady-state mean and standard error
+InputError, SimulationError      exceptions
+plot_flow, plot_density          pictures (matplotlib, imported lazily)
+"""
+
+from .errors import InputError, SimulationError
+from .material import GLASS_BEADS, Material
+from .shapes import Circle, Plate, Polygon, Union
+from .simulation import Bed, Intruder, Simulation, Snapshot
+from .stats import batch_means
+
+__all__ = ["Material", "GLASS_BEADS", "Bed", "Intruder", "Simulation", "Snapshot", "Circle",
+           "Polygon", "Plate", "Union", "rfp", "RFPResult", "batch_means", "InputError",
+           "SimulationError", "plot_flow", "plot_density"]
+
+
+def __getattr__(name):
+    if name in ("rfp", "RFPResult"):
+        from . import case
+        return getattr(case, name)
+    if name in ("plot_flow", "plot_density", "plot_snapshot"):
+        from . import plot as _plot
+        return getattr(_plot, name)
+    raise AttributeError(f"module 'solvers.plasticity' has no attribute {name!r}")

@@ -1,0 +1,518 @@
+"""Numba kernels of the plane-strain MPM step (private; drivers live in ``simulation.py``).
+
+Layout of the state arrays (n material points, grid of nx by nz nodes, node (i, k) at
+``origin + (i, k) * dx``; coordinates are (x, z), z up):
+
+* ``x``      : (n, 2) float64, positions
+* ``v``      : (n, 2) float64, velocities
+* ``C``      : (n, 2, 2) float64, APIC affine matrix; it is also the velocity gradient
+  ``C[a, b] = d v_a / d x_b`` used by the constitutive update
+* ``J``      : (n,) float64, volume ratio det F; density is ``rho_c / J`` because every point
+  starts at the critical density rho_c (the seed's assumption)
+* ``stress`` : (n, 4) float64, Cauchy stress (sxx, szz, sxz, syy); syy is out of plane
+* ``grid_m`` : (nx, nz) float64, ``grid_p`` : (nx, nz, 2) float64 (momentum, then velocity)
+
+Kernels that loop over material points split them into ``n_blocks`` contiguous blocks and run the
+blocks under ``prange``; P2G scatters into one grid buffer per block and reduces afterwards, so no
+two threads ever write the same memory (no atomics, deterministic sums for a given block count).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+# Stress component indices.
+SXX, SZZ, SXZ, SYY = 0, 1, 2, 3
+
+# Contact modes of an intruder.
+CONTACT_ROUGH = 0
+CONTACT_COULOMB = 1
+
+# Primitive kinds of a signed-distance shape.
+PRIM_CIRCLE = 0
+PRIM_POLYGON = 1
+
+
+@njit(cache=True, inline="always")
+def _bspline_weights(xi):
+    """Quadratic B-spline weights of one coordinate.
+
+    Parameters
+    ----------
+    xi : float
+        Position in grid units, ``(x - origin) / dx``.
+
+    Returns
+    -------
+    base : int
+        First of the three nodes the point touches.
+    fx : float
+        ``xi - base``, in [0.5, 1.5).
+    w0, w1, w2 : float
+        Weights of nodes base, base+1, base+2 (sum to one).
+    """
+    base = int(xi - 0.5)
+    fx = xi - base
+    w0 = 0.5 * (1.5 - fx) ** 2
+    w1 = 0.75 - (fx - 1.0) ** 2
+    w2 = 0.5 * (fx - 0.5) ** 2
+    return base, fx, w0, w1, w2
+
+
+@njit(cache=True)
+def _block_bounds(n, n_blocks, b):
+    size = (n + n_blocks - 1) // n_blocks
+    start = b * size
+    end = min(n, start + size)
+    return start, end
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_p, buf_m, buf_p):
+    """Scatter mass, APIC momentum and internal force (dt * div sigma) to the grid.
+
+    ``buf_m`` (n_blocks, nx, nz) and ``buf_p`` (n_blocks, nx, nz, 2) are scratch buffers, one per
+    block. ``grid_m`` and ``grid_p`` are overwritten.
+    """
+    n = x.shape[0]
+    inv_dx = 1.0 / dx
+    dinv = 4.0 * inv_dx * inv_dx  # APIC D^-1 for quadratic B-splines
+    nx = grid_m.shape[0]
+    nz = grid_m.shape[1]
+    for b in prange(n_blocks):
+        bm = buf_m[b]
+        bp = buf_p[b]
+        bm[:, :] = 0.0
+        bp[:, :, :] = 0.0
+        start, end = _block_bounds(n, n_blocks, b)
+        for p in range(start, end):
+            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
+            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
+            m = mass[p]
+            # Cauchy stress times current volume: force on node i is -V sigma . grad w_i, and for
+            # quadratic APIC grad w_i = w_i D^-1 (x_i - x_p).
+            k = -dt * vol0[p] * J[p] * dinv
+            a00 = k * stress[p, SXX] + m * C[p, 0, 0]
+            a01 = k * stress[p, SXZ] + m * C[p, 0, 1]
+            a10 = k * stress[p, SXZ] + m * C[p, 1, 0]
+            a11 = k * stress[p, SZZ] + m * C[p, 1, 1]
+            mvx = m * v[p, 0]
+            mvz = m * v[p, 1]
+            for i in range(3):
+                wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
+                dpx = (i - fx) * dx
+                for j in range(3):
+                    wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
+                    dpz = (j - fz) * dx
+                    w = wx * wz
+                    bm[ix + i, iz + j] += w * m
+                    bp[ix + i, iz + j, 0] += w * (mvx + a00 * dpx + a01 * dpz)
+                    bp[ix + i, iz + j, 1] += w * (mvz + a10 * dpx + a11 * dpz)
+    for i in prange(nx):
+        for j in range(nz):
+            sm = 0.0
+            s0 = 0.0
+            s1 = 0.0
+            for b in range(n_blocks):
+                sm += buf_m[b, i, j]
+                s0 += buf_p[b, i, j, 0]
+                s1 += buf_p[b, i, j, 1]
+            grid_m[i, j] = sm
+            grid_p[i, j, 0] = s0
+            grid_p[i, j, 1] = s1
+
+
+@njit(cache=True, inline="always")
+def _sdf_polygon(px, pz, verts, start, count):
+    """Signed distance (negative inside) and outward unit gradient of a simple polygon.
+
+    ``verts[start:start+count]`` are the vertices, counter-clockwise.
+    """
+    v0x = verts[start, 0]
+    v0z = verts[start, 1]
+    best = (px - v0x) ** 2 + (pz - v0z) ** 2
+    bx = px - v0x
+    bz = pz - v0z
+    best_e = 0
+    sign = 1.0
+    j = start + count - 1
+    for i in range(start, start + count):
+        vix = verts[i, 0]
+        viz = verts[i, 1]
+        ex = verts[j, 0] - vix
+        ez = verts[j, 1] - viz
+        wx = px - vix
+        wz = pz - viz
+        ee = ex * ex + ez * ez
+        t = (wx * ex + wz * ez) / ee
+        t = min(max(t, 0.0), 1.0)
+        qx = wx - ex * t
+        qz = wz - ez * t
+        dd = qx * qx + qz * qz
+        if dd < best:
+            best = dd
+            bx = qx
+            bz = qz
+            best_e = i
+        # crossing-number parity (Inigo Quilez's polygon SDF)
+        c1 = pz >= viz
+        c2 = pz < verts[j, 1]
+        c3 = ex * wz > ez * wx
+        if (c1 and c2 and c3) or ((not c1) and (not c2) and (not c3)):
+            sign = -sign
+        j = i
+    d = np.sqrt(best)
+    if d > 1e-14:
+        nxo = sign * bx / d
+        nzo = sign * bz / d
+    else:
+        # on the boundary: outward normal of the closest edge (edge from vertex i-1 to i, CCW)
+        jj = best_e - 1 if best_e > start else start + count - 1
+        ex = verts[best_e, 0] - verts[jj, 0]
+        ez = verts[best_e, 1] - verts[jj, 1]
+        le = np.sqrt(ex * ex + ez * ez)
+        nxo = ez / le
+        nzo = -ex / le
+    return sign * d, nxo, nzo
+
+
+@njit(cache=True)
+def _intruder_sdf(px, pz, k, pos, angle, prim_start, prim_count, prim_kind, prim_part,
+                  prim_vstart, prim_vcount, prim_radius, prim_centre, verts):
+    """Signed distance of world point (px, pz) to intruder k (union of its primitives).
+
+    Returns (distance, outward normal x, outward normal z, global part index of the closest
+    primitive).
+    """
+    c = np.cos(angle[k])
+    s = np.sin(angle[k])
+    rx = px - pos[k, 0]
+    rz = pz - pos[k, 1]
+    # body-frame coordinates (rotate by -angle)
+    bx = c * rx + s * rz
+    bz = -s * rx + c * rz
+    best = 1e300
+    bnx = 0.0
+    bnz = 1.0
+    part = -1
+    for q in range(prim_start[k], prim_start[k] + prim_count[k]):
+        if prim_kind[q] == PRIM_CIRCLE:
+            dx_ = bx - prim_centre[q, 0]
+            dz_ = bz - prim_centre[q, 1]
+            r = np.sqrt(dx_ * dx_ + dz_ * dz_)
+            d = r - prim_radius[q]
+            if r > 1e-14:
+                nbx = dx_ / r
+                nbz = dz_ / r
+            else:
+                nbx = 0.0
+                nbz = 1.0
+        else:
+            d, nbx, nbz = _sdf_polygon(bx, bz, verts, prim_vstart[q], prim_vcount[q])
+        if d < best:
+            best = d
+            bnx = nbx
+            bnz = nbz
+            part = prim_part[q]
+    # normal back to the world frame
+    return best, c * bnx - s * bnz, s * bnx + c * bnz, part
+
+
+@njit(cache=True, fastmath=True)
+def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, wall_lo, wall_hi,
+                 floor_friction,
+                 pos, angle, vel, omega, contact, mu_w, bound_radius,
+                 prim_start, prim_count, prim_kind, prim_part, prim_vstart, prim_vcount,
+                 prim_radius, prim_centre, verts, part_force):
+    """Momentum to velocity, gravity, damping, intruder contact, bed walls.
+
+    ``grid_p`` becomes the node velocity in place. ``part_force`` (n_parts, 2) is set to the force
+    the grains exert on each intruder part: -sum m dv / dt over the nodes the part constrains.
+
+    Intruder contact, per node within about one cell of intruder k: blend weight
+    ``w = clip(0.5 - sd / dx, 0, 1)``; if the node approaches the surface (relative normal velocity
+    < 0) its contact velocity is the intruder's (rough) or the Coulomb-limited slip velocity
+    (``mu_w``); a separating node is left free (no tension at the contact). The node velocity moves
+    a fraction w of the way to the contact velocity.
+
+    Walls (no penetration, separation allowed): nodes within 1.5 dx of x = wall_lo[0] /
+    wall_hi[0] and z = wall_lo[1], or beyond; the floor has Coulomb friction ``floor_friction``
+    (0: smooth).
+    """
+    nx = grid_m.shape[0]
+    nz = grid_m.shape[1]
+    n_int = pos.shape[0]
+    part_force[:, :] = 0.0
+    inv_dt = 1.0 / dt
+    for i in range(nx):
+        xi = origin[0] + i * dx
+        for j in range(nz):
+            m = grid_m[i, j]
+            if m <= 0.0:
+                grid_p[i, j, 0] = 0.0
+                grid_p[i, j, 1] = 0.0
+                continue
+            zj = origin[1] + j * dx
+            vx = (grid_p[i, j, 0] / m + dt * gravity[0]) * damping
+            vz = (grid_p[i, j, 1] / m + dt * gravity[1]) * damping
+            for k in range(n_int):
+                rx = xi - pos[k, 0]
+                rz = zj - pos[k, 1]
+                if rx * rx + rz * rz > (bound_radius[k] + dx) ** 2:
+                    continue
+                sd, nxo, nzo, part = _intruder_sdf(xi, zj, k, pos, angle, prim_start, prim_count,
+                                                   prim_kind, prim_part, prim_vstart, prim_vcount,
+                                                   prim_radius, prim_centre, verts)
+                w = min(max(0.5 - sd / dx, 0.0), 1.0)
+                if w <= 0.0:
+                    continue
+                # rigid-body velocity at the node
+                vbx = vel[k, 0] - omega[k] * rz
+                vbz = vel[k, 1] + omega[k] * rx
+                rvx = vx - vbx
+                rvz = vz - vbz
+                vn = rvx * nxo + rvz * nzo
+                if vn >= 0.0:
+                    continue  # separating: the intruder cannot pull grains
+                if contact[k] == CONTACT_ROUGH:
+                    cvx = vbx
+                    cvz = vbz
+                else:
+                    tx = rvx - vn * nxo
+                    tz = rvz - vn * nzo
+                    vt = np.sqrt(tx * tx + tz * tz)
+                    if vt <= -mu_w[k] * vn:
+                        cvx = vbx
+                        cvz = vbz
+                    else:
+                        f = 1.0 + mu_w[k] * vn / vt
+                        cvx = vbx + tx * f
+                        cvz = vbz + tz * f
+                nvx = vx + w * (cvx - vx)
+                nvz = vz + w * (cvz - vz)
+                part_force[part, 0] -= m * (nvx - vx) * inv_dt
+                part_force[part, 1] -= m * (nvz - vz) * inv_dt
+                vx = nvx
+                vz = nvz
+            # Wall nodes: every node closer than 1.5 dx to a wall (or beyond it). The first free
+            # node then has its whole B-spline support inside the material, so a geostatic state
+            # is in discrete equilibrium; with only the nodes on or beyond the wall constrained,
+            # the first node inside lacks the support of the missing material, pulls the
+            # bottom row half a cell into the wall and sets off 2-cell pressure banding.
+            if xi < wall_lo[0] + 1.5 * dx and vx < 0.0:
+                vx = 0.0
+            if xi > wall_hi[0] - 1.5 * dx and vx > 0.0:
+                vx = 0.0
+            if zj < wall_lo[1] + 1.5 * dx and vz < 0.0:
+                # Coulomb floor: the normal velocity removed limits the tangential change
+                vt = abs(vx)
+                if vt > 0.0:
+                    vx *= max(0.0, 1.0 - floor_friction * (-vz) / vt)
+                vz = 0.0
+            grid_p[i, j, 0] = vx
+            grid_p[i, j, 1] = vz
+
+
+@njit(cache=True, parallel=True)  # no fastmath: it would let LLVM assume away the NaN check
+def _g2p(x, v, C, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status):
+    """Gather velocity and APIC matrix, advect; ``dlogJ`` (n,) gets each point's raw volume
+    change ln det(I + dt C) of the step (smoothed by :func:`_smooth_scatter` /
+    :func:`_smooth_gather` before it updates J).
+
+    ``status`` (n_blocks, 2) receives per block: the largest squared speed (NaN if any) and the
+    number of points that left the safe box [lo, hi] (where their stencil still fits the grid).
+    """
+    n = x.shape[0]
+    inv_dx = 1.0 / dx
+    dinv = 4.0 * inv_dx * inv_dx
+    for b in prange(n_blocks):
+        start, end = _block_bounds(n, n_blocks, b)
+        vmax2 = 0.0
+        n_out = 0
+        for p in range(start, end):
+            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
+            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
+            vx = 0.0
+            vz = 0.0
+            c00 = 0.0
+            c01 = 0.0
+            c10 = 0.0
+            c11 = 0.0
+            for i in range(3):
+                wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
+                dpx = (i - fx) * dx
+                for j in range(3):
+                    wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
+                    dpz = (j - fz) * dx
+                    w = wx * wz
+                    gx = grid_v[ix + i, iz + j, 0]
+                    gz = grid_v[ix + i, iz + j, 1]
+                    vx += w * gx
+                    vz += w * gz
+                    c00 += w * gx * dpx
+                    c01 += w * gx * dpz
+                    c10 += w * gz * dpx
+                    c11 += w * gz * dpz
+            c00 *= dinv
+            c01 *= dinv
+            c10 *= dinv
+            c11 *= dinv
+            v[p, 0] = vx
+            v[p, 1] = vz
+            C[p, 0, 0] = c00
+            C[p, 0, 1] = c01
+            C[p, 1, 0] = c10
+            C[p, 1, 1] = c11
+            x[p, 0] += dt * vx
+            x[p, 1] += dt * vz
+            dlogJ[p] = np.log((1.0 + dt * c00) * (1.0 + dt * c11) - dt * dt * c01 * c10)
+            s2 = vx * vx + vz * vz
+            if not (s2 <= vmax2):  # also catches NaN
+                vmax2 = s2
+            if not (lo[0] <= x[p, 0] <= hi[0] and lo[1] <= x[p, 1] <= hi[1]):
+                n_out += 1
+        status[b, 0] = vmax2
+        status[b, 1] = n_out
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def _smooth_scatter(x, mass, value, origin, dx, n_blocks, grid_mv, buf):
+    """Scatter mass and mass * value to the grid: ``grid_mv`` (nx, nz, 2) = (sum w m, sum w m value).
+
+    First half of the volumetric smoothing (J-bar): a point's volume change is replaced by the
+    kernel-weighted average of its neighbours', which removes the particle-scale volumetric
+    null modes of MPM (checkerboard pressure, spurious opening) without touching the deviatoric
+    (plastic) flow. ``buf`` (n_blocks, nx, nz, 2) is scratch.
+    """
+    n = x.shape[0]
+    inv_dx = 1.0 / dx
+    nx = grid_mv.shape[0]
+    nz = grid_mv.shape[1]
+    for b in prange(n_blocks):
+        bb = buf[b]
+        bb[:, :, :] = 0.0
+        start, end = _block_bounds(n, n_blocks, b)
+        for p in range(start, end):
+            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
+            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
+            m = mass[p]
+            mv = m * value[p]
+            for i in range(3):
+                wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
+                for j in range(3):
+                    wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
+                    w = wx * wz
+                    bb[ix + i, iz + j, 0] += w * m
+                    bb[ix + i, iz + j, 1] += w * mv
+    for i in prange(nx):
+        for j in range(nz):
+            s0 = 0.0
+            s1 = 0.0
+            for b in range(n_blocks):
+                s0 += buf[b, i, j, 0]
+                s1 += buf[b, i, j, 1]
+            grid_mv[i, j, 0] = s0
+            grid_mv[i, j, 1] = s1
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def _smooth_gather(x, grid_mv, origin, dx, n_blocks, dlogJ, J):
+    """Second half of J-bar: ``J *= exp(smoothed dlogJ)``; the smoothed value is also written
+    back to ``dlogJ`` (n,)."""
+    n = x.shape[0]
+    inv_dx = 1.0 / dx
+    for b in prange(n_blocks):
+        start, end = _block_bounds(n, n_blocks, b)
+        for p in range(start, end):
+            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
+            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
+            acc = 0.0
+            for i in range(3):
+                wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
+                for j in range(3):
+                    wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
+                    gm = grid_mv[ix + i, iz + j, 0]
+                    if gm > 0.0:
+                        acc += wx * wz * grid_mv[ix + i, iz + j, 1] / gm
+            dlogJ[p] = acc
+            J[p] *= np.exp(acc)
+
+
+@njit(cache=True, inline="always")
+def _constitutive_point(s, L00, L01, L10, L11, J, dt, bulk, shear, mu_c):
+    """Seed Eq. S1/S2 for one plane-strain point; ``s`` (4,) is updated in place.
+
+    Pressure: the volumetric part of Eq. S1, K D_kk^e with D_kk^p = 0, integrates exactly to
+    P = -K ln J for a point that starts stress-free at rho_c (J = 1); with J from the smoothed
+    volume change this is the J-bar form of the same law, and the opening rule rho < rho_c is
+    J >= 1, i.e. P <= 0, the cone apex: open material carries no stress. Deviator: Jaumann rate,
+    2 G D', then radial return at constant pressure onto tau_bar = mu_c P (Eq. S2).
+
+    Returns True when the point ended the step on the yield surface (plastic).
+    """
+    if J >= 1.0:
+        # rho = rho_c / J <= rho_c: open (disconnected) material carries no stress
+        s[SXX] = 0.0
+        s[SZZ] = 0.0
+        s[SXZ] = 0.0
+        s[SYY] = 0.0
+        return False
+    p_old = -(s[SXX] + s[SZZ] + s[SYY]) / 3.0
+    dxx0 = s[SXX] + p_old
+    dzz0 = s[SZZ] + p_old
+    dyy0 = s[SYY] + p_old
+    sxz0 = s[SXZ]
+    # deviatoric stretching D' (D_yy = 0 in plane strain, so D'_yy = -tr D / 3) and spin
+    trd = L00 + L11
+    dpxx = L00 - trd / 3.0
+    dpzz = L11 - trd / 3.0
+    dpyy = -trd / 3.0
+    dxz = 0.5 * (L01 + L10)
+    wxz = 0.5 * (L01 - L10)
+    # Jaumann: sigma_dot - W sigma + sigma W = 2 G D' (deviator); W only mixes the x-z block
+    dev_xx = dxx0 + dt * (2.0 * wxz * sxz0 + 2.0 * shear * dpxx)
+    dev_zz = dzz0 + dt * (-2.0 * wxz * sxz0 + 2.0 * shear * dpzz)
+    dev_yy = dyy0 + dt * (2.0 * shear * dpyy)
+    sxz = sxz0 + dt * (wxz * (dzz0 - dxx0) + 2.0 * shear * dxz)
+    # keep the deviator traceless against round-off
+    tr = (dev_xx + dev_zz + dev_yy) / 3.0
+    dev_xx -= tr
+    dev_zz -= tr
+    dev_yy -= tr
+    p = -bulk * np.log(J)
+    tau = np.sqrt(0.5 * (dev_xx * dev_xx + dev_zz * dev_zz + dev_yy * dev_yy) + sxz * sxz)
+    plastic = False
+    if tau > mu_c * p:
+        # Eq. S2: radial return at constant pressure (plastic flow is isochoric)
+        f = mu_c * p / tau
+        dev_xx *= f
+        dev_zz *= f
+        dev_yy *= f
+        sxz *= f
+        plastic = True
+    s[SXX] = dev_xx - p
+    s[SZZ] = dev_zz - p
+    s[SXZ] = sxz
+    s[SYY] = dev_yy - p
+    return plastic
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def _constitutive_update(C, J, stress, dt, bulk, shear, mu_c, n_blocks):
+    """Apply :func:`_constitutive_point` to every material point (velocity gradient = C)."""
+    n = J.shape[0]
+    for b in prange(n_blocks):
+        start, end = _block_bounds(n, n_blocks, b)
+        for p in range(start, end):
+            _constitutive_point(stress[p], C[p, 0, 0], C[p, 0, 1], C[p, 1, 0], C[p, 1, 1],
+                                J[p], dt, bulk, shear, mu_c)
+
+
+@njit(cache=True)
+def _points_sdf(x, k, pos, angle, prim_start, prim_count, prim_kind, prim_part, prim_vstart,
+                prim_vcount, prim_radius, prim_centre, verts, out):
+    """Signed distance of each point ``x`` (n, 2) to intruder k into ``out`` (n,)."""
+    for p in range(x.shape[0]):
+        d, _, _, _ = _intruder_sdf(x[p, 0], x[p, 1], k, pos, angle, prim_start, prim_count,
+                                   prim_kind, prim_part, prim_vstart, prim_vcount, prim_radius,
+                                   prim_centre, verts)
+        out[p] = d

@@ -1,0 +1,42 @@
+"""Slow, obvious reference implementations the plasticity kernels are checked against."""
+
+import numpy as np
+
+
+def bspline_weights(xi):
+    """Quadratic B-spline N(r) = 3/4 - r^2 (|r| < 1/2), (3/2 - |r|)^2 / 2 (1/2 <= |r| < 3/2)
+    evaluated at the three nearest nodes of position xi (grid units). Returns (base, (3,) w)."""
+    base = int(np.floor(xi - 0.5))
+    w = []
+    for i in range(3):
+        r = abs(xi - (base + i))
+        w.append(0.75 - r * r if r < 0.5 else (0.5 * (1.5 - r) ** 2 if r < 1.5 else 0.0))
+    return base, np.array(w)
+
+
+def constitutive_point(stress4, L, J, dt, bulk, shear, mu_c):
+    """Seed Eq. S1/S2 with full 3x3 tensors (plane strain: D_yy = W_y* = 0).
+
+    stress4 = (sxx, szz, sxz, syy); L (2, 2) velocity gradient in (x, z); J after the step.
+    Returns the new stress4.
+    """
+    sxx, szz, sxz, syy = stress4
+    # 3x3 in axis order (x, y, z)
+    S = np.array([[sxx, 0, sxz], [0, syy, 0], [sxz, 0, szz]], float)
+    L3 = np.zeros((3, 3))
+    L3[0, 0], L3[0, 2], L3[2, 0], L3[2, 2] = L[0, 0], L[0, 1], L[1, 0], L[1, 1]
+    D = 0.5 * (L3 + L3.T)
+    W = 0.5 * (L3 - L3.T)
+    if J >= 1.0:
+        return np.zeros(4)
+    I = np.eye(3)
+    dev = lambda A: A - np.trace(A) / 3.0 * I
+    # deviatoric trial: Jaumann rate of the deviator = 2 G D'
+    s_tr = dev(S) + dt * (W @ dev(S) - dev(S) @ W + 2.0 * shear * dev(D))
+    s_tr = dev(s_tr)
+    P = -bulk * np.log(J)
+    tau = np.sqrt(0.5 * np.sum(s_tr * s_tr))
+    if tau > mu_c * P:
+        s_tr = s_tr * (mu_c * P / tau)
+    out = s_tr - P * I
+    return np.array([out[0, 0], out[2, 2], out[0, 2], out[1, 1]])
