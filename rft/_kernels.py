@@ -1,0 +1,285 @@
+"""Numba kernels of the engine (private; driven by :mod:`rft.engine`).
+
+Two passes per chunk of poses:
+
+1. :func:`_leading_faces` runs once over (pose, face): rotates the face normal and centroid,
+   forms the face velocity, the depths of the three vertices, the leading test, clips the face to
+   its submerged part, and writes, for each leading submerged face only, compact rows: pose and
+   face index, world normal, face velocity, and the eight weighted depth moments (below).
+2. The backend maps the compact normals and velocities to alpha (and sigma0).
+3. :func:`_accumulate` sums force and torque per pose from alpha, sigma0 and the moments.
+
+Moments of a face (world frame, relative to the reference point p, times the leading weight):
+
+    0: S1 = int d dA      1: S0 = int dA (submerged area)
+    2-4: M1 = int (x - p) d dA      5-7: M0 = int (x - p) dA
+
+so that force = alpha S1 + sigma0 S0 and torque = M1 x alpha + M0 x sigma0. Depth d is linear over
+a face, so these are exact: for a triangle with vertices r_k and depths d_k (area A),
+
+    int d dA = A mean(d),   int r d dA = A/12 (sum_k r_k d_k + (sum_k r_k)(sum_k d_k)).
+
+A face crossing the surface is the full triangle minus the triangle cut off at its lone vertex
+(the one vertex on the other side of d = 0), evaluated with the same linear d.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+N_MOMENTS = 8
+
+# |n . v| <= TANGENTIAL_RTOL |v| counts as tangential (n . v = 0 up to rounding)
+TANGENTIAL_RTOL = 1e-9
+
+
+@njit(cache=True, fastmath=False)
+def _triangle_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
+    """(S1, S0, M1x, M1y, M1z, M0x, M0y, M0z) of a triangle with linear depth."""
+    dsum = da + db + dc
+    sx = ax + bx + cx
+    sy = ay + by + cy
+    sz = az + bz + cz
+    q = area / 12.0
+    return (area * dsum / 3.0, area,
+            q * (ax * da + bx * db + cx * dc + sx * dsum),
+            q * (ay * da + by * db + cy * dc + sy * dsum),
+            q * (az * da + bz * db + cz * dc + sz * dsum),
+            area * sx / 3.0, area * sy / 3.0, area * sz / 3.0)
+
+
+@njit(cache=True, fastmath=False)
+def _corner_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
+    """Moments of the corner triangle at vertex a cut off by d = 0 (d_a on one side, b, c other).
+
+    The cut points on edges ab, ac have depth 0; the corner's area is A t_b t_c.
+    """
+    tb = da / (da - db)
+    tc = da / (da - dc)
+    return _triangle_moments(ax, ay, az,
+                             ax + tb * (bx - ax), ay + tb * (by - ay), az + tb * (bz - az),
+                             ax + tc * (cx - ax), ay + tc * (cy - ay), az + tc * (cz - az),
+                             da, 0.0, 0.0, area * tb * tc)
+
+
+@njit(cache=True, fastmath=False)
+def _submerged_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
+    """Moments of the part of a triangle where the (linear) depth is positive.
+
+    Returns the body-frame tuple of :func:`_triangle_moments`; all zero when nothing is submerged.
+    """
+    wa = da > 0.0
+    wb = db > 0.0
+    wc = dc > 0.0
+    count = int(wa) + int(wb) + int(wc)
+    if count == 3:
+        return _triangle_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area)
+    # rotate the vertex labels so that the lone vertex (alone on its side) comes first
+    if count == 1:
+        if wb:
+            ax, ay, az, bx, by, bz, cx, cy, cz = bx, by, bz, cx, cy, cz, ax, ay, az
+            da, db, dc = db, dc, da
+        elif wc:
+            ax, ay, az, bx, by, bz, cx, cy, cz = cx, cy, cz, ax, ay, az, bx, by, bz
+            da, db, dc = dc, da, db
+        return _corner_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area)
+    # count == 2: the submerged part is the whole face minus the dry corner
+    if not wb:
+        ax, ay, az, bx, by, bz, cx, cy, cz = bx, by, bz, cx, cy, cz, ax, ay, az
+        da, db, dc = db, dc, da
+    elif not wc:
+        ax, ay, az, bx, by, bz, cx, cy, cz = cx, cy, cz, ax, ay, az, bx, by, bz
+        da, db, dc = dc, da, db
+    f0, f1, f2, f3, f4, f5, f6, f7 = _triangle_moments(
+        ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area)
+    g0, g1, g2, g3, g4, g5, g6, g7 = _corner_moments(
+        ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area)
+    return f0 - g0, f1 - g1, f2 - g2, f3 - g3, f4 - g4, f5 - g5, f6 - g6, f7 - g7
+
+
+@njit(cache=True, fastmath=False)
+def _leading_faces(triangles, normals, areas, faces, rotations, positions, velocities,
+                   angular_velocities, heights, vertex_heights, use_field, tangential_weight,
+                   out_pose, out_face, out_weight, out_normal, out_velocity, out_moments):
+    """Leading, submerged faces of K poses, as compact rows (see the module docstring).
+
+    Parameters
+    ----------
+    triangles : (F, 3, 3) float
+        Body-frame vertices relative to the reference point.
+    normals : (F, 3) float
+        Body-frame unit normals.
+    areas : (F,) float
+    faces : (F, 3) int
+        Vertex indices into ``vertex_heights`` (used only with ``use_field``).
+    rotations : (K, 3, 3) float
+    positions, velocities, angular_velocities : (K, 3) float
+    heights : (K,) float
+        Flat free-surface height per pose (ignored with ``use_field``).
+    vertex_heights : (K, V) float
+        Surface height above each mesh vertex per pose (used only with ``use_field``).
+    use_field : bool
+    tangential_weight : float
+        Weight of faces with n . v = 0 up to rounding.
+    out_pose, out_face : (M,) int
+    out_weight : (M,) float
+        Leading weight of the row (1, or ``tangential_weight``).
+    out_normal, out_velocity : (M, 3) float
+    out_moments : (M, 8) float
+        Output buffers, M >= K F.
+
+    Returns
+    -------
+    m : int
+        Number of rows written.
+    """
+    n_poses = rotations.shape[0]
+    n_faces = areas.shape[0]
+    tol2 = TANGENTIAL_RTOL * TANGENTIAL_RTOL
+    third = 1.0 / 3.0
+    m = 0
+    for k in range(n_poses):
+        r00 = rotations[k, 0, 0]
+        r01 = rotations[k, 0, 1]
+        r02 = rotations[k, 0, 2]
+        r10 = rotations[k, 1, 0]
+        r11 = rotations[k, 1, 1]
+        r12 = rotations[k, 1, 2]
+        r20 = rotations[k, 2, 0]
+        r21 = rotations[k, 2, 1]
+        r22 = rotations[k, 2, 2]
+        vx = velocities[k, 0]
+        vy = velocities[k, 1]
+        vz = velocities[k, 2]
+        wx = angular_velocities[k, 0]
+        wy = angular_velocities[k, 1]
+        wz = angular_velocities[k, 2]
+        # depth of a body point a: h - (p_z + R[2] . a)
+        top = heights[k] - positions[k, 2]
+        for f in range(n_faces):
+            ax = triangles[f, 0, 0]
+            ay = triangles[f, 0, 1]
+            az = triangles[f, 0, 2]
+            bx = triangles[f, 1, 0]
+            by = triangles[f, 1, 1]
+            bz = triangles[f, 1, 2]
+            cx = triangles[f, 2, 0]
+            cy = triangles[f, 2, 1]
+            cz = triangles[f, 2, 2]
+            if use_field:
+                da = vertex_heights[k, faces[f, 0]] - positions[k, 2] - (r20 * ax + r21 * ay + r22 * az)
+                db = vertex_heights[k, faces[f, 1]] - positions[k, 2] - (r20 * bx + r21 * by + r22 * bz)
+                dc = vertex_heights[k, faces[f, 2]] - positions[k, 2] - (r20 * cx + r21 * cy + r22 * cz)
+            else:
+                da = top - (r20 * ax + r21 * ay + r22 * az)
+                db = top - (r20 * bx + r21 * by + r22 * bz)
+                dc = top - (r20 * cx + r21 * cy + r22 * cz)
+            if da <= 0.0 and db <= 0.0 and dc <= 0.0:
+                continue  # dry face
+            # face velocity v + w x (R c)
+            ox = (ax + bx + cx) * third
+            oy = (ay + by + cy) * third
+            oz = (az + bz + cz) * third
+            rx = r00 * ox + r01 * oy + r02 * oz
+            ry = r10 * ox + r11 * oy + r12 * oz
+            rz = r20 * ox + r21 * oy + r22 * oz
+            ux = vx + wy * rz - wz * ry
+            uy = vy + wz * rx - wx * rz
+            uz = vz + wx * ry - wy * rx
+            speed2 = ux * ux + uy * uy + uz * uz
+            if speed2 == 0.0:
+                continue  # zero velocity: zero traction
+            nbx = normals[f, 0]
+            nby = normals[f, 1]
+            nbz = normals[f, 2]
+            nx = r00 * nbx + r01 * nby + r02 * nbz
+            ny = r10 * nbx + r11 * nby + r12 * nbz
+            nz = r20 * nbx + r21 * nby + r22 * nbz
+            s = nx * ux + ny * uy + nz * uz
+            if s * s <= tol2 * speed2:
+                weight = tangential_weight
+                if weight == 0.0:
+                    continue
+            elif s > 0.0:
+                weight = 1.0
+            else:
+                continue  # trailing face
+            s1, s0, m1x, m1y, m1z, m0x, m0y, m0z = _submerged_moments(
+                ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, areas[f])
+            if s0 <= 0.0:
+                continue  # only a vertex or an edge touches the surface
+            out_pose[m] = k
+            out_face[m] = f
+            out_weight[m] = weight
+            out_normal[m, 0] = nx
+            out_normal[m, 1] = ny
+            out_normal[m, 2] = nz
+            out_velocity[m, 0] = ux
+            out_velocity[m, 1] = uy
+            out_velocity[m, 2] = uz
+            out_moments[m, 0] = weight * s1
+            out_moments[m, 1] = weight * s0
+            out_moments[m, 2] = weight * (r00 * m1x + r01 * m1y + r02 * m1z)
+            out_moments[m, 3] = weight * (r10 * m1x + r11 * m1y + r12 * m1z)
+            out_moments[m, 4] = weight * (r20 * m1x + r21 * m1y + r22 * m1z)
+            out_moments[m, 5] = weight * (r00 * m0x + r01 * m0y + r02 * m0z)
+            out_moments[m, 6] = weight * (r10 * m0x + r11 * m0y + r12 * m0z)
+            out_moments[m, 7] = weight * (r20 * m0x + r21 * m0y + r22 * m0z)
+            m += 1
+    return m
+
+
+@njit(cache=True, fastmath=False)
+def _accumulate(pose, moments, alpha, sigma, has_sigma, force, torque):
+    """Add each row's force and torque to its pose.
+
+    Parameters
+    ----------
+    pose : (m,) int
+        Row -> pose index into ``force`` and ``torque``.
+    moments : (m, 8) float
+        Weighted moments (module docstring).
+    alpha : (m, 3) float
+        Depth-proportional traction (N/m^3).
+    sigma : (m, 3) float
+        Depth-independent traction (N/m^2); read only with ``has_sigma``.
+    has_sigma : bool
+    force, torque : (K, 3) float
+        Accumulated in place (N, N m).
+    """
+    for i in range(pose.shape[0]):
+        k = pose[i]
+        s1 = moments[i, 0]
+        m1x = moments[i, 2]
+        m1y = moments[i, 3]
+        m1z = moments[i, 4]
+        ax = alpha[i, 0]
+        ay = alpha[i, 1]
+        az = alpha[i, 2]
+        fx = ax * s1
+        fy = ay * s1
+        fz = az * s1
+        tx = m1y * az - m1z * ay
+        ty = m1z * ax - m1x * az
+        tz = m1x * ay - m1y * ax
+        if has_sigma:
+            s0 = moments[i, 1]
+            m0x = moments[i, 5]
+            m0y = moments[i, 6]
+            m0z = moments[i, 7]
+            qx = sigma[i, 0]
+            qy = sigma[i, 1]
+            qz = sigma[i, 2]
+            fx += qx * s0
+            fy += qy * s0
+            fz += qz * s0
+            tx += m0y * qz - m0z * qy
+            ty += m0z * qx - m0x * qz
+            tz += m0x * qy - m0y * qx
+        force[k, 0] += fx
+        force[k, 1] += fy
+        force[k, 2] += fz
+        torque[k, 0] += tx
+        torque[k, 1] += ty
+        torque[k, 2] += tz

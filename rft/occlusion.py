@@ -1,0 +1,58 @@
+"""Occlusion (shadowing): leading faces hidden behind another part of the body.
+
+Definition (the seed's): a face is on the leading surface only if the ray from it along its
+velocity does not hit the body again. Rays are cast in the body frame (face velocities rotated by
+R^T), so the mesh and its ray intersector are built once per body (``Body.ray_intersector``):
+trimesh's embree rays when ``embreex`` is installed, its numpy/rtree rays otherwise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["shadowed"]
+
+# Ray origins sit this fraction of the body's size off the face, along its outward normal, so
+# that a ray does not hit its own face (embree works in float32: keep well above 1e-7).
+RAY_OFFSET = 1e-6
+
+
+def shadowed(body, face, rotations, velocities, engine: str = "auto") -> np.ndarray:
+    """Which faces have another part of the body ahead of them along their velocity.
+
+    Parameters
+    ----------
+    body : rft.Body
+    face : (m,) int
+        Face indices.
+    rotations : (m, 3, 3) float
+        Pose rotation of each row.
+    velocities : (m, 3) float
+        World-frame face velocities, non-zero.
+    engine : {"auto", "embree", "numpy"}
+        Ray engine, see ``Body.ray_intersector``.
+
+    Returns
+    -------
+    hidden : (m,) bool
+        True where the ray from the face centroid along its velocity hits the body.
+    """
+    if len(face) == 0:
+        return np.zeros(0, dtype=bool)
+    # body-frame direction R^T v
+    directions = np.einsum("mji,mj->mi", rotations, velocities)
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    normals = body.normals[face]
+    origins = body.centroids[face] + body.origin + (RAY_OFFSET * body.scale) * normals
+    intersector = body.ray_intersector(engine)
+    if not type(intersector).__module__.endswith("ray_triangle"):
+        return np.asarray(intersector.intersects_any(origins, directions), dtype=bool)
+    # trimesh's numpy rays accept hits up to 1e-6 m *behind* the origin (an absolute tolerance):
+    # take every hit and keep those ahead of the origin on another face
+    hit_face, hit_ray, locations = intersector.intersects_id(
+        origins, directions, multiple_hits=True, return_locations=True)
+    distance = np.einsum("ij,ij->i", locations - origins[hit_ray], directions[hit_ray])
+    ahead = (distance > 0.0) & (hit_face != face[hit_ray])
+    hidden = np.zeros(len(face), dtype=bool)
+    hidden[hit_ray[ahead]] = True
+    return hidden
