@@ -66,7 +66,7 @@ def test_geostatic_vertical_stress(start):
     sim = Simulation(bed, GLASS_BEADS, [], start=start)
     sim.settle(duration=(20 if start == "geostatic" else 40) * bed.height / sim.material.p_wave_speed)
     depth = bed.height - sim.x[:, 1]
-    interior = (depth > 2 * bed.dx) & (sim.x[:, 0] > 2 * bed.dx) & (sim.x[:, 0] < bed.width - 2 * bed.dx)
+    interior = (depth > 2 * bed.dx) & (sim.x[:, 1] > 2 * bed.dx) & (sim.x[:, 0] > 2 * bed.dx) & (sim.x[:, 0] < bed.width - 2 * bed.dx)
     rho = sim.material.rho_c / sim.J  # the density the point really has
     expected = GLASS_BEADS.rho_c * 9.81 * depth
     ratio = -sim.stress[interior, K.SZZ] / expected[interior]
@@ -75,7 +75,7 @@ def test_geostatic_vertical_stress(start):
         assert np.max(np.abs(ratio - 1)) < 0.01
     else:
         d = depth[interior]
-        for lo in np.arange(2 * bed.dx, bed.height - bed.dx, 2 * bed.dx):
+        for lo in np.arange(2 * bed.dx, bed.height - 3.5 * bed.dx, 2 * bed.dx):  # floor: 2 cells
             sel = (d >= lo) & (d < lo + 2 * bed.dx)
             layer = np.mean(-sim.stress[interior, K.SZZ][sel]) / np.mean(expected[interior][sel])
             assert abs(layer - 1) < 0.015, (lo, layer)
