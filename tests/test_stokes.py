@@ -126,7 +126,7 @@ def test_sphere_drag_coarse():
 
 
 def test_disk_broadside_and_edgewise_coarse():
-    """384 faces (8 graded rings): measured -0.57 % broadside, -0.31 % edgewise."""
+    """384 faces (8 graded rings): measured -0.58 % broadside, -0.55 % edgewise."""
     a, U = 0.4, 1.3
     problem = StokesProblem(meshes.disk(a, 8), ETA)
     broadside = problem.solve([0, 0, U]).force
