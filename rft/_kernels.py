@@ -34,7 +34,7 @@ N_MOMENTS = 8
 TANGENTIAL_RTOL = 1e-9
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, nogil=True)
 def _triangle_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
     """(S1, S0, M1x, M1y, M1z, M0x, M0y, M0z) of a triangle with linear depth."""
     dsum = da + db + dc
@@ -49,7 +49,7 @@ def _triangle_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
             area * sx / 3.0, area * sy / 3.0, area * sz / 3.0)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, nogil=True)
 def _corner_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
     """Moments of the corner triangle at vertex a cut off by d = 0 (d_a on one side, b, c other).
 
@@ -63,7 +63,7 @@ def _corner_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
                              da, 0.0, 0.0, area * tb * tc)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, nogil=True)
 def _submerged_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
     """Moments of the part of a triangle where the (linear) depth is positive.
 
@@ -73,6 +73,8 @@ def _submerged_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
     wb = db > 0.0
     wc = dc > 0.0
     count = int(wa) + int(wb) + int(wc)
+    if count == 0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if count == 3:
         return _triangle_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area)
     # rotate the vertex labels so that the lone vertex (alone on its side) comes first
@@ -98,7 +100,7 @@ def _submerged_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
     return f0 - g0, f1 - g1, f2 - g2, f3 - g3, f4 - g4, f5 - g5, f6 - g6, f7 - g7
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, nogil=True)
 def _leading_faces(triangles, normals, areas, faces, rotations, positions, velocities,
                    angular_velocities, heights, vertex_heights, use_field, tangential_weight,
                    out_pose, out_face, out_weight, out_normal, out_velocity, out_moments):
@@ -230,7 +232,7 @@ def _leading_faces(triangles, normals, areas, faces, rotations, positions, veloc
     return m
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, nogil=True)
 def _accumulate(pose, moments, alpha, sigma, has_sigma, force, torque):
     """Add each row's force and torque to its pose.
 

@@ -122,7 +122,15 @@ class Body:
         body : Body
             A new body sharing this one's mesh.
         """
-        return Body(self.mesh, origin=origin, fix_normals=False)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # this mesh was checked (and warned about) already
+            return Body(self.mesh, origin=origin, fix_normals=False)
+
+    def __getstate__(self):
+        # ray intersectors (embree scenes) do not pickle; they are rebuilt on demand
+        state = self.__dict__.copy()
+        state["_intersectors"] = {}
+        return state
 
     def ray_intersector(self, engine: str = "auto"):
         """Ray intersector on the body-frame mesh, built once and cached.

@@ -7,11 +7,11 @@ from hypothesis import given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
 import rft
-from rft import engine
+from rft import _kernels, engine
 from rft.backends.base import Backend
 from rft.surface import plane
 
-from naive_engine import naive_wrench
+from naive_engine import clip_polygon, integrate_polygon, naive_wrench
 
 ZETA = 1e6
 
@@ -100,6 +100,40 @@ def assert_wrench_close(actual, expected_force, expected_torque, scale_force, sc
     np.testing.assert_allclose(actual.force, expected_force, rtol=1e-9, atol=1e-9 * scale_force)
     np.testing.assert_allclose(actual.torque, expected_torque, rtol=1e-9,
                                atol=1e-9 * scale_torque)
+
+
+# --------------------------------------------------------------------------- kernels alone
+
+@settings(max_examples=60, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), zeros=st.sets(st.integers(0, 2), max_size=3),
+       signs=st.tuples(*[st.sampled_from([-1.0, 1.0])] * 3))
+def test_submerged_moments_kernel_matches_polygon_clipping(seed, zeros, signs):
+    rng = np.random.default_rng(seed)
+    triangle = rng.normal(size=(3, 3))
+    depths = np.abs(rng.normal(size=3)) * signs
+    depths[list(zeros)] = 0.0  # vertices exactly on the surface
+    area = 0.5 * np.linalg.norm(np.cross(triangle[1] - triangle[0], triangle[2] - triangle[0]))
+    got = np.array(_kernels._submerged_moments(*triangle.ravel(), *depths, area))
+    points, point_depths = clip_polygon(triangle, depths)
+    expected = np.zeros(8)
+    if len(points) >= 3:
+        expected = integrate_polygon(points, point_depths, lambda x, d: np.concatenate(
+            [[d, 1.0], x * d, x]))
+    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+
+
+def test_accumulate_kernel_matches_numpy():
+    rng = np.random.default_rng(2)
+    m, k = 50, 4
+    pose = rng.integers(0, k, m)
+    moments, alpha, sigma = rng.normal(size=(m, 8)), rng.normal(size=(m, 3)), rng.normal(size=(m, 3))
+    force, torque = np.zeros((k, 3)), np.zeros((k, 3))
+    _kernels._accumulate(pose, moments, alpha, sigma, True, force, torque)
+    row_force = alpha * moments[:, :1] + sigma * moments[:, 1:2]
+    row_torque = np.cross(moments[:, 2:5], alpha) + np.cross(moments[:, 5:8], sigma)
+    for i in range(k):
+        np.testing.assert_allclose(force[i], row_force[pose == i].sum(axis=0), atol=1e-12)
+        np.testing.assert_allclose(torque[i], row_torque[pose == i].sum(axis=0), atol=1e-12)
 
 
 # --------------------------------------------------------------------------- against the reference
@@ -409,13 +443,39 @@ def test_occlusion_matches_naive_reference(seed):
                                         box((0.01, 0.08, 0.06), center=(-0.04, 0, 0)),
                                         box((0.06, 0.08, 0.01), center=(0, 0, -0.035))])
     body = rft.Body(u_shape)
-    pose = random_pose(rng, spin=False)
+    pose = random_pose(rng)
     pose["position"] = np.array([0, 0, -0.1])
     force, torque, _ = naive_wrench(body, MixedLaw(), occlusion=True, **pose)
     scale = ZETA * body.area * 0.1
     for ray_engine in ["numpy", "embree"] if trimesh.ray.has_embree else ["numpy"]:
         result = rft.wrench(body, MixedLaw(), occlusion=ray_engine, **pose)
         assert_wrench_close(result, force, torque, scale, scale)
+
+
+# --------------------------------------------------------------------------- real backends
+
+def test_li2013_dissipates_in_translation(meshes):
+    backends = pytest.importorskip("rft.backends")
+    try:
+        backend = backends.get_backend("li2013", zeta=ZETA)
+    except Exception as error:  # registry still being written
+        pytest.skip(f"li2013 backend not available: {error}")
+    rng = np.random.default_rng(9)
+    body = rft.Body(meshes["capsule"])
+    for _ in range(20):
+        pose = random_pose(rng, spin=False)
+        result = rft.wrench(body, backend, **pose)
+        assert result.force @ pose["velocity"] <= 0.0
+
+
+def test_body_pickles_without_its_ray_intersector():
+    import pickle
+
+    body = rft.Body(two_plates())
+    kwargs = dict(position=(0, 0, -0.1), rotation=None, velocity=(0.01, 0, 0), occlusion=True)
+    before = rft.wrench(body, PlateLaw(), **kwargs)
+    copy = pickle.loads(pickle.dumps(body))
+    np.testing.assert_array_equal(rft.wrench(copy, PlateLaw(), **kwargs).force, before.force)
 
 
 # --------------------------------------------------------------------------- details
