@@ -1,0 +1,188 @@
+"""Case functions of the sweep: one (beta, gamma) pair of the table, computed on a worker.
+
+A case function is called as ``case_function(beta, gamma, *, mu_c, rho_c, g, **settings)``
+(angles in radians, the medium, then the solver settings) and returns alpha of that case in
+N/m^3, as any of
+
+* a mapping ``{"alpha": (alpha_x, alpha_z), "stderr": (s_x, s_z)}`` (``stderr`` optional);
+* an object with attributes ``alpha_x``, ``alpha_z`` and optionally ``stderr_x``, ``stderr_z``
+  (or ``alpha_x_stderr``, ``alpha_z_stderr``);
+* a pair ``(alpha_x, alpha_z)``.
+
+It reports failure by raising; the job records the error message and never a number.
+
+The settings a table records are the case function's settings with its defaults filled in
+(:func:`resolve_settings`), so a later change of a default is caught when a job resumes.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Mapping
+
+__all__ = ["plasticity_case", "resolve_settings", "normalise_result", "qualified_name",
+           "MEDIUM_KEYS"]
+
+MEDIUM_KEYS = ("mu_c", "rho_c", "g")
+_ANGLE_KEYS = ("beta", "gamma")
+
+# Settings of the plasticity adapter that go to Material rather than to rfp().
+_MATERIAL_KEYS = ("E", "nu")
+
+# Defaults of the required rfp() settings: Li 2013's small plate (3.81 cm long, 2.54 cm wide)
+# at 7.62 cm depth (figures as recalled from Li 2013, not checked against the paper).
+PLASTICITY_DEFAULTS = {"length": 0.0381, "depth": 0.0762}
+
+
+def qualified_name(function) -> str:
+    """``module:qualname`` of a function, recorded in the table as its provenance."""
+    module = getattr(function, "__module__", None) or "?"
+    name = getattr(function, "__qualname__", None) or repr(function)
+    return f"{module}:{name}"
+
+
+def _keyword_parameters(function, skip):
+    """{name: default or inspect.Parameter.empty} of ``function``, and whether it takes **kw."""
+    params, var_keyword = {}, False
+    for p in inspect.signature(function).parameters.values():
+        if p.kind is p.VAR_KEYWORD:
+            var_keyword = True
+        elif p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name not in skip:
+            params[p.name] = p.default
+    return params, var_keyword
+
+
+def _jsonable(value):
+    """A default as a JSON scalar (tuples become lists; other objects are refused)."""
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    if isinstance(value, (tuple, list)):
+        return [_jsonable(v) for v in value]
+    raise TypeError(f"setting default {value!r} is not a JSON value")
+
+
+def _fill(params, var_keyword, settings, who):
+    unknown = [k for k in settings if k not in params]
+    if unknown and not var_keyword:
+        raise TypeError(f"{who} does not take the setting(s) {', '.join(map(repr, unknown))}; "
+                        f"it takes: {', '.join(params) or '(none)'}")
+    out = dict(settings)
+    missing = []
+    for name, default in params.items():
+        if name in out:
+            continue
+        if default is inspect.Parameter.empty:
+            missing.append(name)
+        else:
+            out[name] = _jsonable(default)
+    if missing:
+        raise TypeError(f"{who} needs the setting(s) {', '.join(missing)}")
+    return out
+
+
+def resolve_settings(case_function, settings: dict | None) -> dict:
+    """Every setting of a case: the given ones plus the function's defaults.
+
+    A case function may define ``case_function.resolve_settings(settings) -> dict`` (as
+    :func:`plasticity_case` does); otherwise its own keyword defaults are used.
+
+    Raises
+    ------
+    TypeError
+        A setting the function does not take, or a required one missing.
+    """
+    settings = dict(settings or {})
+    custom = getattr(case_function, "resolve_settings", None)
+    if custom is not None:
+        return dict(custom(settings))
+    params, var_keyword = _keyword_parameters(case_function, _ANGLE_KEYS + MEDIUM_KEYS)
+    return _fill(params, var_keyword, settings, qualified_name(case_function))
+
+
+def normalise_result(result) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((alpha_x, alpha_z), (stderr_x, stderr_z)) from any accepted result form (module doc).
+
+    Raises
+    ------
+    ValueError
+        A form that is not understood, or a non-finite alpha.
+    """
+    nan = (math.nan, math.nan)
+    if isinstance(result, Mapping):
+        alpha, stderr = result.get("alpha"), result.get("stderr", nan)
+        if alpha is None and "alpha_x" in result:
+            alpha = (result["alpha_x"], result["alpha_z"])
+            stderr = (result.get("stderr_x", math.nan), result.get("stderr_z", math.nan))
+    elif hasattr(result, "alpha_x"):
+        alpha = (result.alpha_x, result.alpha_z)
+        stderr = (getattr(result, "stderr_x", getattr(result, "alpha_x_stderr", math.nan)),
+                  getattr(result, "stderr_z", getattr(result, "alpha_z_stderr", math.nan)))
+    else:
+        alpha, stderr = result, nan
+    try:
+        ax, az = (float(a) for a in alpha)
+        sx, sz = (math.nan if s is None else float(s) for s in stderr)
+    except (TypeError, ValueError):
+        raise ValueError(f"case function returned {result!r}; expected alpha_x, alpha_z "
+                         f"(see solvers.sweep.cases)") from None
+    if not (math.isfinite(ax) and math.isfinite(az)):
+        raise ValueError(f"case function returned a non-finite alpha ({ax}, {az})")
+    return (ax, az), (sx, sz)
+
+
+# ------------------------------------------------------------------ the plasticity adapter
+
+def _rfp():
+    # Imported on the worker, when a case runs: the engine must not import the solver.
+    from solvers.plasticity import rfp
+
+    return rfp
+
+
+def plasticity_case(beta, gamma, *, mu_c, rho_c, g, **settings):
+    """One case by the plasticity solver, :func:`solvers.plasticity.rfp`.
+
+    Parameters
+    ----------
+    beta, gamma : float
+        Angles (rad).
+    mu_c, rho_c, g : float
+        Medium: friction, critical density (kg/m^3), gravity (m/s^2).
+    **settings
+        ``E`` and ``nu`` go to :class:`solvers.plasticity.Material`; the others (``length``,
+        ``depth``, ``thickness``, ``cells_per_length``, ``speed``, ``travel``, ...) to ``rfp``.
+
+    Returns
+    -------
+    The result of ``rfp``: alpha_x, alpha_z (N/m^3) and their standard errors.
+    """
+    from solvers.plasticity import Material
+
+    settings = dict(settings)
+    material = Material(mu_c=mu_c, rho_c=rho_c,
+                        **{k: settings.pop(k) for k in _MATERIAL_KEYS if k in settings})
+    rfp = _rfp()
+    params, _ = _keyword_parameters(rfp, ())
+    if "gravity" in params:
+        settings["gravity"] = g
+    elif "g" in params:
+        settings["g"] = g
+    return rfp(beta, gamma, material, **settings)
+
+
+def _plasticity_settings(settings):
+    """The adapter's settings with rfp's and Material's defaults filled in."""
+    from solvers.plasticity import Material
+
+    settings = {**PLASTICITY_DEFAULTS, **settings}
+    material = {k: settings.pop(k) for k in _MATERIAL_KEYS if k in settings}
+    rfp_params, var_keyword = _keyword_parameters(
+        _rfp(), _ANGLE_KEYS + ("material", "gravity", "g"))
+    out = _fill(rfp_params, var_keyword, settings, "solvers.plasticity.rfp")
+    material_params, _ = _keyword_parameters(Material, ("mu_c", "rho_c"))
+    out.update(_fill(material_params, False, material, "solvers.plasticity.Material"))
+    return out
+
+
+plasticity_case.resolve_settings = _plasticity_settings

@@ -1,0 +1,242 @@
+"""The table-generation job: results, failures, retries, refusal to mix settings, resume."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("dask.distributed")
+pytest.importorskip("tqdm")
+
+import _sweep_cases  # noqa: E402
+from _sweep_cases import logged_case, nan_case  # noqa: E402
+from rft.tables.schema import DONE, FAILED, TableError, angle_grid, read_table  # noqa: E402
+from solvers.sweep import SettingsMismatch, generate, plan, resolve_settings  # noqa: E402
+from solvers.sweep.synthetic import default_zeta, li2013_case  # noqa: E402
+
+TESTS = Path(__file__).resolve().parent
+MEDIUM = dict(mu_c=0.38, rho_c=1638.0)
+JOB = dict(MEDIUM, beta_step=30.0, gamma_step=30.0, case_function=logged_case, workers=2,
+           processes=False, progress=False)
+
+
+@pytest.fixture(autouse=True)
+def _clean_case_state():
+    _sweep_cases.FAILING.clear()
+    _sweep_cases.CALLS.clear()
+    yield
+    _sweep_cases.FAILING.clear()
+
+
+def expected_alpha(step=30.0):
+    """(nb, ng, 2): what an uninterrupted run of logged_case gives, evaluated directly."""
+    beta, gamma = angle_grid(step, step)
+    return np.array([[li2013_case(b, g, **MEDIUM, g=9.81)["alpha"] for g in gamma]
+                     for b in beta])
+
+
+def test_full_run(tmp_path):
+    out = tmp_path / "t.h5"
+    report = generate(out, **JOB)
+    assert (report.ran, report.done, report.failed, report.pending) == (49, 49, 0, 0)
+    assert report.complete and len(_sweep_cases.CALLS) == 49
+    t = read_table(out, require_complete=True)
+    np.testing.assert_array_equal(t.alpha, expected_alpha())
+    assert t.settings == {"delay": 0.0}  # the function's defaults are recorded too
+    assert t.attrs["case_function"] == "_sweep_cases:logged_case"
+    assert t.medium == {"mu_c": 0.38, "rho_c": 1638.0, "g": 9.81}
+    assert np.all(t.wall_time >= 0) and np.all(t.attempts == 1)
+    # the same job again has nothing to do
+    assert generate(out, **JOB).ran == 0 and len(_sweep_cases.CALLS) == 49
+
+
+def test_failed_cases_stored_as_failed_and_retried_on_request(tmp_path):
+    out = tmp_path / "t.h5"
+    _sweep_cases.FAILING.update({(0, 0), (30, -60)})
+    report = generate(out, **JOB)
+    assert (report.done, report.failed) == (47, 2)
+    t = read_table(out)
+    i, j = list(t.beta).index(0.0), 1  # gamma[1] = -60 deg
+    assert t.status[3, 3] == FAILED and t.status[4, j] == FAILED and i == 3
+    assert np.isnan(t.alpha[3, 3]).all()
+    assert t.error[3, 3].startswith("RuntimeError: solver diverged at (0, 0) (at _sweep_cases.py")
+    assert generate(out, **JOB).ran == 0  # not retried unless asked
+    _sweep_cases.FAILING.clear()
+    _sweep_cases.CALLS.clear()
+    report = generate(out, **JOB, retry_failed=True)
+    assert report.ran == 2 and report.complete
+    assert sorted(_sweep_cases.CALLS) == [(0, 0), (30, -60)]
+    t = read_table(out, require_complete=True)
+    np.testing.assert_array_equal(t.alpha, expected_alpha())
+    assert t.attempts[3, 3] == 2 and t.error[3, 3] == ""
+
+
+def test_bad_results_become_failures(tmp_path):
+    out = tmp_path / "t.h5"
+    report = generate(out, **{**JOB, "case_function": nan_case})
+    assert report.failed == 2 * 7
+    t = read_table(out)
+    assert "non-finite alpha" in t.error[3, 0] and "expected alpha_x, alpha_z" in t.error[6, 0]
+    assert np.isnan(t.alpha[t.status == FAILED]).all()
+
+
+def test_other_settings_refuse_to_mix(tmp_path):
+    out = tmp_path / "t.h5"
+    generate(out, **JOB)
+    before = out.read_bytes()
+    with pytest.raises(SettingsMismatch) as info:
+        generate(out, **{**JOB, "mu_c": 0.4, "beta_step": 15.0, "settings": {"delay": 0.5}})
+    message = str(info.value)
+    assert "mu_c: file 0.38, job 0.4" in message
+    assert "setting delay: file 0.0, job 0.5" in message
+    assert "beta grid: file 7 angles (step 30 deg), job 13 (step 15 deg)" in message
+    assert "gamma" not in message
+    with pytest.raises(SettingsMismatch, match="case function: file '_sweep_cases:logged_case'"):
+        generate(out, **{**JOB, "case_function": nan_case})
+    assert out.read_bytes() == before  # untouched
+
+
+def test_unknown_setting_refused_before_anything_runs(tmp_path):
+    out = tmp_path / "t.h5"
+    with pytest.raises(TypeError, match="does not take the setting.*'cells'.*it takes: delay"):
+        generate(out, **{**JOB, "settings": {"cells": 10}})
+    assert not out.exists()
+
+
+def test_corrupt_file_is_never_overwritten(tmp_path):
+    out = tmp_path / "t.h5"
+    out.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
+    with pytest.raises(TableError, match="not a readable HDF5"):
+        generate(out, **JOB)
+    assert out.read_bytes().startswith(b"\x89HDF") and out.stat().st_size == 108
+
+
+def test_coarse_cases_first(tmp_path):
+    todo, beta, gamma, *_ = plan(tmp_path / "t.h5", **MEDIUM, beta_step=22.5, gamma_step=22.5,
+                                 case_function=logged_case)
+    assert len(todo) == 81 and len(set(todo)) == 81
+    assert set(todo[:9]) == {(i, j) for i in (0, 4, 8) for j in (0, 4, 8)}
+
+
+def test_ctrl_c_in_the_client_then_resume(tmp_path):
+    out = tmp_path / "t.h5"
+    seen = []
+
+    def interrupt_after_five(record):
+        seen.append((record["i"], record["j"]))
+        if len(seen) == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        generate(out, **JOB, on_case=interrupt_after_five)
+    t = read_table(out)
+    done = {tuple(ij) for ij in np.argwhere(t.status == DONE)}
+    assert set(seen) <= done and 5 <= len(done) < 49
+    _sweep_cases.CALLS.clear()
+    report = generate(out, **JOB)
+    assert report.complete and report.ran == 49 - len(done)
+    ran = {(list(np.round(np.degrees(t.beta))).index(b), list(np.round(np.degrees(t.gamma)))
+            .index(g)) for b, g in _sweep_cases.CALLS}
+    assert len(_sweep_cases.CALLS) == len(ran) and ran == {(i, j) for i in range(7)
+                                                            for j in range(7)} - done
+    np.testing.assert_array_equal(read_table(out).alpha, expected_alpha())
+
+
+_KILL_SCRIPT = """
+import sys
+from _sweep_cases import logged_case
+from solvers.sweep import generate
+generate(sys.argv[1], mu_c=0.38, rho_c=1638.0, beta_step=30, gamma_step=30,
+         settings={"delay": 0.1}, case_function=logged_case, workers=2, processes=True,
+         progress=False)
+"""
+
+
+def _lines(path, word):
+    if not path.exists():
+        return []
+    return [tuple(int(x) for x in line.split()[1:]) for line in path.read_text().splitlines()
+            if line.startswith(word + " ")]
+
+
+def test_kill_9_with_worker_processes_then_resume(tmp_path, monkeypatch):
+    """A real job (LocalCluster with worker processes) killed with SIGKILL part-way; the same
+    job again completes it, running only the cases the file does not hold."""
+    out, log = tmp_path / "t.h5", tmp_path / "calls.log"
+    env = {**os.environ, "RFT_TEST_CASE_LOG": str(log),
+           "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.Popen([sys.executable, "-c", _KILL_SCRIPT, str(out)], env=env,
+                            cwd=TESTS.parent, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 90
+        while len(_lines(log, "end")) < 10 and proc.poll() is None:
+            assert time.monotonic() < deadline, "the job did not get going"
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the job and its worker processes
+        proc.wait()
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()[-2000:]
+    t = read_table(out)  # readable after kill -9
+    done = {tuple(ij) for ij in np.argwhere(t.status == DONE)}
+    assert 0 < len(done) < 49
+    expected = expected_alpha()
+    for i, j in done:
+        np.testing.assert_array_equal(t.alpha[i, j], expected[i, j])
+    log.unlink()
+    monkeypatch.setenv("RFT_TEST_CASE_LOG", str(log))
+    report = generate(out, **{**JOB, "settings": {"delay": 0.1}})
+    assert report.complete and report.ran == 49 - len(done)
+    degrees = [round(math.degrees(b)) for b in t.beta]
+    ran = [(degrees.index(b), degrees.index(g)) for b, g in _lines(log, "start")]
+    assert len(ran) == len(set(ran)) and set(ran) == {(i, j) for i in range(7)
+                                                      for j in range(7)} - done
+    np.testing.assert_array_equal(read_table(out, require_complete=True).alpha, expected)
+
+
+# ------------------------------------------------------------------ the plasticity adapter
+
+class _FakeResult:
+    def __init__(self, beta, gamma):
+        self.alpha_x, self.alpha_z = 10.0 * beta, 20.0 * gamma
+        self.stderr_x, self.stderr_z = 0.1, 0.2
+
+
+def _fake_rfp(beta, gamma, material, *, length, depth, thickness=None, cells_per_length=10,
+              speed=0.1, travel=0.05, gravity=9.81):
+    assert material.mu_c == 0.38 and gravity == 9.5
+    return _FakeResult(beta, gamma)
+
+
+def test_plasticity_adapter(monkeypatch, tmp_path):
+    pytest.importorskip("solvers.plasticity.material")
+    import solvers.sweep.cases as cases
+
+    monkeypatch.setattr(cases, "_rfp", lambda: _fake_rfp)
+    settings = resolve_settings(cases.plasticity_case, {"cells_per_length": 16, "E": 2e6})
+    assert settings == {"length": 0.0381, "depth": 0.0762, "thickness": None,
+                        "cells_per_length": 16, "speed": 0.1, "travel": 0.05,
+                        "E": 2e6, "nu": 0.3}
+    with pytest.raises(TypeError, match="does not take the setting.*'cells'"):
+        resolve_settings(cases.plasticity_case, {"cells": 16})
+    out = tmp_path / "p.h5"
+    report = generate(out, mu_c=0.38, rho_c=1638.0, g=9.5, beta_step=90, gamma_step=90,
+                      settings={"cells_per_length": 16}, workers=1, processes=False,
+                      progress=False)
+    assert report.complete
+    t = read_table(out)
+    assert t.attrs["case_function"] == "solvers.sweep.cases:plasticity_case"
+    assert t.alpha[2, 0].tolist() == [10.0 * math.pi / 2, -20.0 * math.pi / 2]
+    assert t.stderr[2, 0].tolist() == [0.1, 0.2]
+
+
+def test_synthetic_scale():
+    assert default_zeta(0.38, 1638.0, 9.81) == pytest.approx(4.36e5, rel=2e-3)
