@@ -33,6 +33,8 @@ class Backend:
     ----------
     name : str
         Registry name.
+    description : str
+        One line for :func:`rft.list_backends` (falls back to the class docstring's first line).
     medium : str
         Human-readable description of the granular medium the law describes.
     units : str
@@ -42,6 +44,7 @@ class Backend:
     """
 
     name = "base"
+    description = ""
     medium = "unspecified"
     units = "N/m^3"
     has_surface_traction = False
@@ -71,6 +74,19 @@ class Backend:
         Same parameters as :meth:`alpha`; returns (m, 3) float.
         """
         return np.zeros_like(normals)
+
+    @staticmethod
+    def check_elements(normals, velocities):
+        """Validated float64 (m, 3) copies of ``normals`` and ``velocities``, for subclasses.
+
+        Raises ValueError on wrong or different shapes, non-finite entries, zero velocities
+        or non-unit normals (``| |n|^2 - 1 | > 1e-6``). Returns ``(normals, velocities)``;
+        single vectors of shape (3,) come back as (1, 3).
+        """
+        from rft.backends._validate import check_elements_numpy
+
+        n, v, _ = check_elements_numpy(normals, velocities)
+        return n, v
 
     @property
     def metadata(self) -> dict:
