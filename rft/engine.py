@@ -33,7 +33,7 @@ CHUNK_FACES = 1 << 18
 ORTHONORMAL_TOL = 1e-6
 
 
-@dataclass
+@dataclass(eq=False)  # element-wise array comparison has no single truth value
 class Wrench:
     """Result of :func:`wrench`: world-frame force and torque, optionally per-face details.
 
@@ -222,7 +222,7 @@ def _vectors(value, name: str) -> np.ndarray:
     array = np.asarray(value, dtype=np.float64)
     if array.ndim not in (1, 2) or array.shape[-1] != 3:
         raise ValueError(f"{name} must have shape (3,) or (K, 3), got {array.shape}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f"{name} must be finite (no NaN or inf)")
     return array
 
@@ -238,16 +238,18 @@ def _rotations(rotation) -> np.ndarray:
         hint = " (quaternions are not accepted: pass a matrix or a scipy Rotation)" \
             if matrix.shape[-1:] == (4,) else ""
         raise ValueError(f"rotation must have shape (3, 3) or (K, 3, 3), got {matrix.shape}{hint}")
-    if not np.all(np.isfinite(matrix)):
+    if not np.isfinite(matrix).all():
         raise ValueError("rotation must be finite (no NaN or inf)")
     stack = matrix.reshape(-1, 3, 3)
-    error = np.abs(np.einsum("kji,kjl->kil", stack, stack) - np.eye(3)).max(axis=(1, 2))
-    bad = np.flatnonzero((error > ORTHONORMAL_TOL) | (np.linalg.det(stack) <= 0.0))
+    error = np.abs(np.matmul(stack.transpose(0, 2, 1), stack) - np.eye(3)).max(axis=(1, 2))
+    # det R = r0 . (r1 x r2), rows r_i
+    det = np.einsum("ki,ki->k", stack[:, 0], np.cross(stack[:, 1], stack[:, 2]))
+    bad = np.flatnonzero((error > ORTHONORMAL_TOL) | (det <= 0.0))
     if bad.size:
         where = f" (pose {bad[0]})" if matrix.ndim == 3 else ""
         raise ValueError(f"rotation{where} is not a proper rotation: |R^T R - I| = "
                          f"{error[bad[0]]:.3g} (tolerance {ORTHONORMAL_TOL:g}), "
-                         f"det = {np.linalg.det(stack[bad[0]]):.6g} (must be +1)")
+                         f"det = {det[bad[0]]:.6g} (must be +1)")
     return matrix
 
 

@@ -13,8 +13,8 @@ import numpy as np
 __all__ = ["shadowed"]
 
 # Ray origins sit this fraction of the body's size off the face, along its outward normal, so
-# that a ray does not hit its own face (embree works in float32: keep well above 1e-7).
-RAY_OFFSET = 1e-6
+# that a ray does not hit its own face (embree works in float32, on a mesh scaled to ~100 units: keep well above 1e-7).
+RAY_OFFSET = 1e-5
 
 
 def shadowed(body, face, rotations, velocities, engine: str = "auto") -> np.ndarray:

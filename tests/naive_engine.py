@@ -76,7 +76,7 @@ def ray_hits(triangles, origin, direction, eps=1e-12):
 
 def naive_wrench(body, backend, position, rotation=None, velocity=(0, 0, 0),
                  angular_velocity=(0, 0, 0), surface=0.0, tangential_weight=0.5,
-                 occlusion=False, ray_offset=1e-6):
+                 occlusion=False, ray_offset=1e-5):
     """Force and torque of one pose, face by face.
 
     Same meaning of every argument as ``rft.wrench`` (one pose only; ``surface`` a float or a

@@ -434,15 +434,15 @@ def test_occlusion_rays_are_cast_in_the_body_frame():
     np.testing.assert_allclose(along_y.force, quarter @ along_x.force, atol=1e-9)
 
 
-@settings(max_examples=8, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1))
-def test_occlusion_matches_naive_reference(seed):
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), shape=st.sampled_from(["u", "annulus"]))
+def test_occlusion_matches_naive_reference(meshes, seed, shape):
     rng = np.random.default_rng(seed)
     # a U of three separate (non-touching) blocks: walls at +-x and a floor between them
     u_shape = trimesh.util.concatenate([box((0.01, 0.08, 0.06), center=(0.04, 0, 0)),
                                         box((0.01, 0.08, 0.06), center=(-0.04, 0, 0)),
                                         box((0.06, 0.08, 0.01), center=(0, 0, -0.035))])
-    body = rft.Body(u_shape)
+    body = rft.Body(u_shape if shape == "u" else meshes["annulus"])
     pose = random_pose(rng)
     pose["position"] = np.array([0, 0, -0.1])
     force, torque, _ = naive_wrench(body, MixedLaw(), occlusion=True, **pose)
