@@ -64,9 +64,8 @@ def rft3d_backend(**kw):
 
 def test_list_backends_has_the_builtins_with_descriptions():
     found = list_backends()
-    assert {"li2013", "rft3d", "dynamic"} <= set(found)
+    assert {"li2013", "rft3d", "dynamic", "table"} <= set(found)
     assert all(isinstance(d, str) and d for d in found.values())
-    assert "table" not in found          # reserved, not yet built
 
 
 def test_lazy_public_names():
@@ -74,11 +73,8 @@ def test_lazy_public_names():
 
 
 def test_unknown_backend_lists_installed():
-    with pytest.raises(ValueError, match=r"unknown backend 'nope'.*li2013.*rft3d.*dynamic"):
+    with pytest.raises(ValueError, match=r"unknown backend 'nope'.*li2013.*rft3d.*dynamic.*table"):
         get_backend("nope")
-    with pytest.raises(ValueError) as info:
-        get_backend("nope")
-    assert "table" not in str(info.value)
 
 
 def test_unknown_parameter_names_it_and_the_accepted_ones():
@@ -111,22 +107,33 @@ class Constant(Backend):
 @pytest.fixture
 def clean_registry(monkeypatch):
     monkeypatch.setattr(registry, "_runtime", {})
-    registry._installed.cache_clear()
+    registry._clear_cache()
     yield
-    registry._installed.cache_clear()
+    registry._clear_cache()
 
 
-def test_register_backend_at_run_time(clean_registry):
+def test_register_backend_at_run_time(clean_registry, monkeypatch):
     register_backend("constant", Constant)
     assert list_backends()["constant"] == "A constant law, for registry tests."
     assert get_backend("constant", value=2.0).alpha([[0, 0, 1.0]], [[0, 0, 1.0]])[0, 0] == 2.0
     with pytest.raises(ValueError, match="already registered"):
         register_backend("constant", Constant)
     register_backend("constant", Constant, replace=True)
+    monkeypatch.setattr(registry, "_RESERVED", frozenset({"future"}))
     with pytest.raises(ValueError, match="reserved"):
-        register_backend("table", Constant)
+        register_backend("future", Constant)
     with pytest.raises(TypeError, match="not a backend class"):
         register_backend("broken", object())
+
+
+def test_broken_builtin_is_listed_as_unavailable(clean_registry, monkeypatch):
+    monkeypatch.setattr(registry, "_BUILTINS", {**registry._BUILTINS,
+                                                "ghost": "rft.backends.no_such_module:Ghost"})
+    with pytest.warns(RuntimeWarning, match="'ghost' is unavailable"):
+        found = list_backends()
+    assert found["ghost"].startswith("unavailable") and "li2013" in found
+    with pytest.raises(ModuleNotFoundError):
+        get_backend("ghost")
 
 
 class FakeEntryPoint:

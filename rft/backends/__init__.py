@@ -2,7 +2,8 @@
 
 Backends come from three places, looked up by name:
 
-1. the built-ins of this package (``li2013``, ``rft3d``, ``dynamic``);
+1. the built-ins of this package (``li2013``, ``rft3d``, ``dynamic``, ``table``), each
+   imported when first asked for;
 2. third-party packages, through the entry-point group ``rft.backends``: in the plugin's
    ``pyproject.toml``::
 
@@ -12,13 +13,13 @@ Backends come from three places, looked up by name:
    The class should subclass :class:`rft.Backend` (it needs at least an ``alpha`` method);
 3. :func:`register_backend` at run time.
 
-The installed set is found once and cached. A plugin that fails to import is skipped with a
+The plugins are found once and cached. A plugin that fails to import is skipped with a
 RuntimeWarning naming it and the error, so one broken package cannot break ``rft``. A plugin
 that reuses a built-in name is skipped with a warning too.
 
 >>> from rft.backends import get_backend, list_backends
 >>> sorted(list_backends())                                        # doctest: +SKIP
-['dynamic', 'li2013', 'rft3d']
+['dynamic', 'li2013', 'rft3d', 'table']
 >>> get_backend("li2013", zeta=1e6)                                # doctest: +SKIP
 Li2013(zeta=1000000.0)
 """
@@ -37,15 +38,16 @@ __all__ = ["get_backend", "list_backends", "register_backend", "Backend", "ENTRY
 
 ENTRY_POINT_GROUP = "rft.backends"
 
-# Built-ins as "module:Class", imported only when the registry is first used.
+# Built-ins as "module:Class", each imported only when first asked for.
 _BUILTINS = {
     "li2013": "rft.backends.li2013:Li2013",
     "rft3d": "rft.backends.rft3d:RFT3D",
     "dynamic": "rft.backends.dynamic:Dynamic",
+    "table": "rft.backends.table:TableBackend",
 }
-# Names kept for built-ins that are still to come: no plugin or runtime registration may take
-# them. "table" is the HDF5-table backend; when it lands, add it to _BUILTINS.
-_RESERVED = frozenset({"table"}) - set(_BUILTINS)
+# Names kept for built-ins still to come: no plugin or run-time registration may take them
+# (add the name here before its module lands, then move it to _BUILTINS).
+_RESERVED = frozenset() - set(_BUILTINS)
 
 _runtime: dict[str, type] = {}  # register_backend()
 
@@ -71,32 +73,51 @@ def _load_plugins(taken):
         where = f"rft backend plugin {ep.name!r} ({ep.value})"
         if ep.name in taken or ep.name in _RESERVED or ep.name in plugins:
             warnings.warn(f"{where} ignored: the name {ep.name!r} is already taken",
-                          RuntimeWarning, stacklevel=3)
+                          RuntimeWarning, stacklevel=4)
             continue
         try:
             cls = ep.load()
         except Exception as error:  # a broken plugin must not break rft
             warnings.warn(f"{where} failed to load and is skipped: "
-                          f"{type(error).__name__}: {error}", RuntimeWarning, stacklevel=3)
+                          f"{type(error).__name__}: {error}", RuntimeWarning, stacklevel=4)
             continue
         if not _looks_like_backend(cls):
             warnings.warn(f"{where} is skipped: {cls!r} is not a class with an alpha() method",
-                          RuntimeWarning, stacklevel=3)
+                          RuntimeWarning, stacklevel=4)
             continue
         plugins[ep.name] = cls
     return plugins
 
 
 @functools.lru_cache(maxsize=1)
-def _installed():
-    """Built-in and plugin backend classes by name (found once, then cached)."""
-    backends = {name: _import_object(spec) for name, spec in _BUILTINS.items()}
-    backends.update(_load_plugins(taken=set(backends)))
-    return backends
+def _plugins():
+    """Plugin backend classes by name (entry points read once, then cached)."""
+    return _load_plugins(taken=set(_BUILTINS))
 
 
-def _all_backends():
-    return {**_installed(), **_runtime}
+@functools.lru_cache(maxsize=None)
+def _builtin(name):
+    return _import_object(_BUILTINS[name])
+
+
+def _names():
+    """Every registered name, built-ins first."""
+    plugins = _plugins()
+    return [*_BUILTINS, *plugins, *(k for k in _runtime if k not in _BUILTINS and k not in plugins)]
+
+
+def _lookup(name):
+    """The class registered as ``name`` (run-time registrations shadow the others)."""
+    if name in _runtime:
+        return _runtime[name]
+    if name in _BUILTINS:
+        return _builtin(name)
+    return _plugins()[name]
+
+
+def _clear_cache():
+    """Forget the cached plugins (e.g. after installing one in a running session)."""
+    _plugins.cache_clear()
 
 
 def _describe(cls):
@@ -110,10 +131,19 @@ def list_backends():
     Returns
     -------
     dict
-        ``name -> one-line description``, built-ins first, then plugins and run-time
-        registrations.
+        ``name -> one-line description``: built-ins first, then plugins and run-time
+        registrations. A built-in whose module fails to import is listed with a description
+        that starts with "unavailable" (and a RuntimeWarning), so that the listing never fails.
     """
-    return {name: _describe(cls) for name, cls in _all_backends().items()}
+    found = {}
+    for name in _names():
+        try:
+            found[name] = _describe(_lookup(name))
+        except Exception as error:
+            warnings.warn(f"rft backend {name!r} is unavailable: {type(error).__name__}: "
+                          f"{error}", RuntimeWarning, stacklevel=2)
+            found[name] = f"unavailable ({type(error).__name__}: {error})"
+    return found
 
 
 def _accepted_parameters(cls):
@@ -169,11 +199,10 @@ def get_backend(name, **params):
         return name
     if not isinstance(name, str):
         raise TypeError(f"backend name must be a string, got {type(name).__name__}")
-    backends = _all_backends()
-    if name not in backends:
-        raise ValueError(f"unknown backend {name!r}; installed backends: "
-                         f"{', '.join(backends)}")
-    cls = backends[name]
+    names = _names()
+    if name not in names:
+        raise ValueError(f"unknown backend {name!r}; installed backends: {', '.join(names)}")
+    cls = _lookup(name)
     check_parameters(name, cls, params)
     return cls(**params)
 
@@ -203,7 +232,7 @@ def register_backend(name, cls, *, replace=False):
         raise TypeError(f"{cls!r} is not a backend class (a class with an alpha() method)")
     if name in _RESERVED:
         raise ValueError(f"backend name {name!r} is reserved for a built-in backend")
-    if name in _all_backends() and not replace:
+    if name in _names() and not replace:
         raise ValueError(f"backend {name!r} is already registered; pass replace=True "
                          f"to replace it")
     _runtime[name] = cls
