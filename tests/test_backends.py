@@ -375,3 +375,147 @@ def test_invalid_element_found_in_any_block():
 def test_single_vectors_and_empty_input():
     assert li_generic().alpha([0, 0, -1.0], [0, 0, -1.0]).shape == (3,)
     assert rft3d_backend().alpha(np.empty((0, 3)), np.empty((0, 3))).shape == (0, 3)
+
+
+# ------------------------------------------------------------------ rft3d
+
+def test_rft3d_generic_reference_values():
+    n = np.array([[0, 0, -1.0], [1, 0, 0]])     # plate pushed down; vertical plate, beta=-pi/2
+    v = np.array([[0, 0, -1.0], [1, 0, 0]])
+    np.testing.assert_allclose(generic_alpha(n, v, "A"), [[0, 0, 0.87504], [-0.22945, 0, 0.08870]],
+                               atol=1e-12)
+    # set B: c2[16], c3[15] in 0-based indices (the 1-based reading would give 1.116)
+    assert generic_alpha(n, v, "B")[0, 2] == pytest.approx(1.056, abs=5e-4)
+    # the friction treatment leaves both unchanged at mu_s = 0.4 (compressive, cap not reached)
+    backend = rft3d_backend()
+    np.testing.assert_allclose(backend.alpha(n, v) / backend.xi_n, generic_alpha(n, v, "A"),
+                               atol=1e-12)
+
+
+def test_rft3d_material_scale():
+    # the reference's values, to the digits it gives (half a unit in the last place)
+    assert material_scale(0.38, 1638.0) == pytest.approx(4.36e5, abs=0.005e5)
+    assert material_scale(0.21, 1310.0) == pytest.approx(1.28e5, abs=0.005e5)
+    assert rft3d_backend().xi_n == pytest.approx(naive.xi_n(0.38, 1638.0), rel=1e-15)
+    assert get_backend("rft3d", mu=0.38, rho_c=1638.0, g=1.62).xi_n == pytest.approx(
+        material_scale(0.38, 1638.0) * 1.62 / 9.81, rel=1e-14)
+
+
+@pytest.mark.parametrize("coefficients", ["A", "B"])
+@pytest.mark.parametrize("mu_s", [0.0, 0.4, 10.0])
+def test_rft3d_matches_naive_on_random_elements(coefficients, mu_s):
+    n, v = naive.random_leading_elements(1000, seed=3)
+    backend = get_backend("rft3d", xi_n=1.0, mu_s=mu_s, coefficients=coefficients)
+    c = COEFFICIENT_SETS[coefficients]
+    np.testing.assert_allclose(backend.alpha(n, v), naive.rft3d(n, v, c, 1.0, mu_s), atol=1e-12)
+    np.testing.assert_allclose(backend.alpha_generic(n, v), naive.rft3d_generic(n, v, c),
+                               atol=1e-12)
+
+
+def test_rft3d_user_coefficients():
+    c = np.zeros((3, 20))
+    c[2, 0] = 1.0                            # f3 = 1: alpha_gen = -g_hat... = -z_hat
+    n, v = naive.random_leading_elements(20)
+    np.testing.assert_allclose(generic_alpha(n, v, c), np.tile([0, 0, -1.0], (len(n), 1)),
+                               atol=1e-15)
+    backend = get_backend("rft3d", xi_n=2.0, coefficients=c)
+    assert backend.coefficient_set == "user" and backend.params()["coefficients"][2][0] == 1.0
+
+
+@settings(max_examples=60, deadline=None)
+@given(vector, vector, st.sampled_from(["A", "B"]))
+def test_rft3d_dissipates_on_every_leading_element(n, v, coefficients):
+    element = leading(n, v)
+    if element is None:
+        return
+    n, v = element
+    alpha = get_backend("rft3d", xi_n=1.0, coefficients=coefficients).alpha(n, v)
+    assert np.dot(alpha, v) <= 0.0
+
+
+def test_rft3d_raw_fit_dissipation_fraction():
+    # Without the tension flip and the alpha_t flip the fit itself is not always dissipative;
+    # set B less often than set A (reference, section 3). Measured on 200k random leading
+    # elements: A 0.9994, B 0.9878.
+    n, v = naive.random_leading_elements(20000, seed=4)
+    fraction = {s: np.mean(np.einsum("ij,ij->i", generic_alpha(n, v, s), v) < 0) for s in "AB"}
+    assert fraction["A"] > 0.998 and 0.98 < fraction["B"] < fraction["A"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(vector, vector, st.floats(0.0, 2.0))
+def test_rft3d_friction_cap_and_compressive_normal(n, v, mu_s):
+    element = leading(n, v)
+    if element is None:
+        return
+    n, v = element
+    alpha = get_backend("rft3d", xi_n=1.0, mu_s=mu_s).alpha(n, v)
+    normal = np.dot(alpha, n)
+    tangential = alpha - normal * n
+    assert normal <= 0.0
+    assert np.linalg.norm(tangential) <= mu_s * abs(normal) + 1e-12
+
+
+@pytest.mark.parametrize("params, message", [
+    (dict(), "needs 'mu' and 'rho_c'"),
+    (dict(mu=0.38), "needs 'mu' and 'rho_c'"),
+    (dict(mu=-0.1, rho_c=1600.0), "'mu' must be > 0"),
+    (dict(mu=0.38, rho_c=float("nan")), "'rho_c' must be finite"),
+    (dict(mu=0.38, rho_c=1600.0, g=0.0), "'g' must be > 0"),
+    (dict(xi_n=-1.0), "'xi_n' must be > 0"),
+    (dict(xi_n=1.0, mu=0.3), "either 'xi_n' or"),
+    (dict(xi_n=1.0, mu_s=-0.1), "'mu_s' must be >= 0"),
+    (dict(xi_n=1.0, coefficients="C"), "unknown coefficient set 'C'; known sets: A, B"),
+    (dict(xi_n=1.0, coefficients=np.zeros((3, 19))), r"\(3, 20\)"),
+])
+def test_rft3d_invalid_parameters(params, message):
+    with pytest.raises(ValueError, match=message):
+        get_backend("rft3d", **params)
+
+
+def test_rft3d_metadata_says_which_set():
+    meta = get_backend("rft3d", xi_n=1.0, coefficients="B").metadata
+    assert meta["coefficient_set"].startswith("set B") and meta["confirmed"] is False
+    assert meta["params"]["mu_s"] == 0.4
+
+
+# ------------------------------------------------------------------ dynamic
+
+def test_dynamic_delegates_alpha_and_adds_inertia():
+    base = get_backend("rft3d", mu=0.38, rho_c=1638.0)
+    by_name = get_backend("dynamic", base="rft3d", lam=1.1, rho=1500.0, mu=0.38, rho_c=1638.0)
+    by_instance = get_backend("dynamic", base=base, rho=1500.0)
+    n, v = naive.random_leading_elements(300, seed=5)
+    for backend in (by_name, by_instance):
+        assert backend.has_surface_traction and backend.lam == 1.1
+        np.testing.assert_array_equal(backend.alpha(n, v), base.alpha(n, v))
+        np.testing.assert_allclose(backend.surface_traction(n, v),
+                                   naive.dynamic_surface_traction(n, v, 1.1, 1500.0),
+                                   rtol=1e-14, atol=1e-12)
+    assert by_instance.base is base and by_name.medium == base.medium
+    assert by_name.metadata["base"]["name"] == "rft3d"
+
+
+def test_dynamic_surface_traction_values():
+    backend = get_backend("dynamic", zeta=1e6, rho=1500.0, lam=1.1)
+    n = np.array([[0, 0, -1.0], [1, 0, 0], [0, 0, 1]])
+    v = np.array([[0, 0, -2.0], [3, 4, 0], [1, 0, 0]])       # v_n = 2, 3, 0 (tangential)
+    expected = [[0, 0, 1.1 * 1500 * 4], [-1.1 * 1500 * 9, 0, 0], [0, 0, 0]]
+    np.testing.assert_allclose(backend.surface_traction(n, v), expected)
+    np.testing.assert_array_equal(backend.surface_traction(n[:1], -v[:1]), 0.0)   # trailing
+    assert Backend().surface_traction(n, v).shape == (3, 3)
+
+
+@pytest.mark.parametrize("params, error, message", [
+    (dict(zeta=1.0), ValueError, "needs 'rho'"),
+    (dict(zeta=1.0, rho=-1.0), ValueError, "'rho' must be > 0"),
+    (dict(zeta=1.0, rho=1.0, lam=float("nan")), ValueError, "'lam' must be finite"),
+    (dict(zeta=1.0, rho=1.0, lam=-1.0), ValueError, "'lam' must be >= 0"),
+    (dict(base="dynamic", rho=1.0), ValueError, "cannot be 'dynamic'"),
+    (dict(base="nope", rho=1.0), ValueError, "unknown backend 'nope'"),
+    (dict(base=Li2013(zeta=1.0), rho=1.0, zeta=2.0), TypeError, "instance"),
+    (dict(rho=1.0), ValueError, "li2013 needs one of"),
+])
+def test_dynamic_invalid_parameters(params, error, message):
+    with pytest.raises(error, match=message):
+        get_backend("dynamic", **params)
