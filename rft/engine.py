@@ -157,7 +157,7 @@ def wrench(body: Body, backend: Backend, *, position, rotation, velocity,
     n_faces = body.n_faces
     force = np.zeros((poses.k, 3))
     torque = np.zeros((poses.k, 3))
-    rows = [] if details else None
+    collected = _Collected() if details else None
 
     per_chunk = max(1, CHUNK_FACES // n_faces)
     buffers = _Buffers(min(per_chunk, poses.k) * n_faces)
@@ -165,20 +165,20 @@ def wrench(body: Body, backend: Backend, *, position, rotation, velocity,
         stop = min(start + per_chunk, poses.k)
         chunk = _leading_rows(body, poses, start, stop, tangential_weight, buffers)
         if ray_engine is not None:
-            chunk = _drop_occluded(body, poses, start, chunk, ray_engine, rows)
+            chunk = _drop_occluded(body, poses, start, chunk, ray_engine, collected)
         if chunk.size == 0:
             continue
         alpha, sigma = _call_backend(backend, chunk.normal, chunk.velocity)
         _kernels._accumulate(chunk.pose, chunk.moments, alpha, sigma,
                              sigma.shape[0] > 0, force[start:stop], torque[start:stop])
-        if rows is not None:
-            rows.append(chunk.detached(start, alpha, sigma))
+        if collected is not None:
+            collected.leading.append(chunk.detached(start, alpha, sigma))
 
     if not (np.all(np.isfinite(force)) and np.all(np.isfinite(torque))):
         raise ValueError(f"non-finite force or torque from backend {backend!r}")
     result = Wrench(force, torque)
     if details:
-        _fill_details(result, body, poses, rows)
+        _fill_details(result, body, poses, collected)
     if not poses.batched:
         for item in fields(result):
             value = getattr(result, item.name)
@@ -208,10 +208,8 @@ def _check_weight(tangential_weight) -> float:
 
 
 def _ray_engine(occlusion):
-    if occlusion is False or occlusion is None:
-        return None
-    if occlusion is True:
-        return "auto"
+    if occlusion is None or isinstance(occlusion, (bool, np.bool_)):
+        return "auto" if occlusion else None
     if occlusion in ("auto", "embree", "numpy"):
         return occlusion
     raise ValueError(f"occlusion must be a bool or 'embree' / 'numpy', got {occlusion!r}")
@@ -351,15 +349,14 @@ def _leading_rows(body, poses, start, stop, tangential_weight, buffers) -> _Rows
                  b.moments[:m])
 
 
-def _drop_occluded(body, poses, start, chunk, ray_engine, rows) -> _Rows:
+def _drop_occluded(body, poses, start, chunk, ray_engine, collected) -> _Rows:
     """Remove rows whose ray along the velocity hits the body; remember them for details."""
     from rft.occlusion import shadowed
 
     hidden = shadowed(body, chunk.face, poses.rotation[start + chunk.pose], chunk.velocity,
                       engine=ray_engine)
-    if rows is not None and hidden.any():
-        rows.append({"occluded_pose": chunk.pose[hidden] + start,
-                     "occluded_face": chunk.face[hidden].copy()})
+    if collected is not None and hidden.any():
+        collected.occluded.append((chunk.pose[hidden] + start, chunk.face[hidden].copy()))
     return chunk.select(~hidden)
 
 
@@ -386,7 +383,15 @@ def _backend_output(value, shape, backend, method) -> np.ndarray:
 
 # --------------------------------------------------------------------------- details
 
-def _fill_details(result, body, poses, rows):
+class _Collected:
+    """Rows kept across chunks for details: leading rows (dicts) and occluded (pose, face)."""
+
+    def __init__(self):
+        self.leading = []
+        self.occluded = []
+
+
+def _fill_details(result, body, poses, collected):
     """Scatter the compact rows of all chunks into (K, F) per-face arrays of ``result``."""
     k, f = poses.k, body.n_faces
     result.face_force = np.zeros((k, f, 3))
@@ -398,10 +403,9 @@ def _fill_details(result, body, poses, rows):
     for angle in ("beta", "gamma", "psi"):
         setattr(result, angle, np.full((k, f), np.nan))
 
-    leading = [r for r in rows if "face" in r]
-    for r in rows:
-        if "occluded_face" in r:
-            result.occluded[r["occluded_pose"], r["occluded_face"]] = True
+    for pose, face in collected.occluded:
+        result.occluded[pose, face] = True
+    leading = collected.leading
     if not leading:
         result.leading = result.weight > 0
         return
