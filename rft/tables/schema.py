@@ -451,10 +451,10 @@ class TableWriter:
 
         self.path = Path(path)
         try:
-            self._file = h5py.File(self.path, "r+")
+            self._file = h5py.File(self.path, "r+")  # locked: one writer at a time
         except OSError as err:
-            raise TableError(f"{self.path}: cannot open for writing ({err}); is another job "
-                             f"writing it?") from None
+            hint = "; is another job writing it?" if "lock" in str(err) else ""
+            raise TableError(f"{self.path}: cannot open for writing ({err}){hint}") from None
         self._alpha, self._stderr = self._file["alpha"], self._file["stderr"]
         self._status, self._error = self._file["status"], self._file["error"]
         self._wall, self._attempts = self._file["wall_time"], self._file["attempts"]
@@ -524,6 +524,19 @@ def _attr(value):
     return value
 
 
+def _open_for_reading(path):
+    import h5py
+
+    try:
+        return h5py.File(path, "r")
+    except OSError as err:
+        if "lock" not in str(err):
+            raise
+    # A job holds the write lock. Reading (show, plot, the backend) must still work while it
+    # runs, and is safe: a job only overwrites raw bytes in place (module docstring).
+    return h5py.File(path, "r", locking=False)
+
+
 def read_table(path, *, validate: bool = True, require_complete: bool = False) -> RFPTable:
     """Read and (by default) validate an RFP table file.
 
@@ -554,7 +567,7 @@ def read_table(path, *, validate: bool = True, require_complete: bool = False) -
     if not path.is_file():
         raise FileNotFoundError(f"RFP table {path} does not exist")
     try:
-        f = h5py.File(path, "r")
+        f = _open_for_reading(path)
     except OSError as err:
         raise TableError(f"{path}: not a readable HDF5 file (truncated or corrupt?): "
                          f"{err}") from None

@@ -135,8 +135,11 @@ def normalise_result(result) -> tuple[tuple[float, float], tuple[float, float]]:
 
 def _rfp():
     # Imported on the worker, when a case runs: the engine must not import the solver.
-    from solvers.plasticity import rfp
-
+    try:
+        from solvers.plasticity import rfp
+    except ImportError as err:
+        raise ImportError(f"the plasticity solver is not available (solvers.plasticity.rfp: "
+                          f"{err}); pass another case function") from None
     return rfp
 
 
