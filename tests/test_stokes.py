@@ -5,6 +5,8 @@ are the measured errors at these resolutions plus a margin; the convergence stud
 (solvers/stokes/studies/convergence.py) shows they shrink under refinement.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 import trimesh
@@ -300,5 +302,25 @@ def test_body_touching_the_surface_is_allowed():
     plate.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
     plate.apply_translation([0, 0, -0.1 - plate.vertices[:, 2].max() + 0.1])
     assert abs(plate.vertices[:, 2].max()) < 1e-12
-    r = solve_rigid_motion(plate, [0, 1, 0], eta=ETA, free_surface_z=0.0)
+    problem = StokesProblem(plate, ETA, free_surface_z=0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = problem.solve([0, 1, 0])          # tangent to the surface: well posed
     assert np.all(np.isfinite(r.force)) and r.force[1] < 0
+    # moving down at the contact line: the flat surface cannot follow (force diverges)
+    with pytest.warns(RuntimeWarning, match="contact points move normal"):
+        problem.solve([0, 1, -0.5])
+
+
+def test_image_equals_mirror_doubled_body():
+    """Body under a free-slip plane = half of body + its mirror image in unbounded fluid
+    for motions parallel to the plane (the mirror of a tangent motion is the same motion)."""
+    wings = meshes.v_intruder(0.2, 135, 20, "horizontal", n=3, center=(0, 0, -0.2))
+    mirrored = [trimesh.Trimesh(w.vertices * [1, 1, -1], w.faces[:, ::-1], process=False)
+                for w in wings]
+    v = np.array([1.0, -0.4, 0.0])
+    half = solve_rigid_motion(wings, v, eta=ETA, free_surface_z=0.0, eps=1e-4)
+    doubled = solve_rigid_motion(wings + mirrored, v, eta=ETA, eps=1e-4)
+    np.testing.assert_allclose(half.force[:2], 0.5 * doubled.force[:2], rtol=1e-5)
+    np.testing.assert_allclose(half.force[:2], doubled.part_forces[:2].sum(axis=0)[:2],
+                               rtol=1e-5)

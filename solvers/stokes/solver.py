@@ -31,7 +31,10 @@ Free surface
 ------------
 A flat free-slip plane z = h (fluid below) is represented by the mirror image of every
 Stokeslet at (x, y, 2h - z) with strength (g_x, g_y, -g_z); this gives u_z = 0 and
-du_x/dz = du_y/dz = 0 on the plane (checked in the tests). Bodies must lie in z <= h.
+du_x/dz = du_y/dz = 0 on the plane (checked in the tests). Bodies must lie in z <= h; they
+may touch the plane along edges (the seed's garden hoe), but then only motions tangent to
+the plane at the contact line are well posed (a warning is given otherwise: the flat surface
+cannot rise or fall with the body, and the force grows without bound under refinement).
 
 Cost
 ----
@@ -43,6 +46,8 @@ collocation points), LU O(N^3) in LAPACK, then each motion is a cheap O(N^2) sol
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
+import warnings
 
 import numpy as np
 import scipy.linalg
@@ -264,12 +269,35 @@ class StokesProblem:
             raise StokesError(
                 f"body crosses the free surface z = {h}: highest vertex at z = {z.max()}; "
                 "the image method needs the whole body in the fluid (z <= h)")
-        in_plane = np.all(np.abs(z - h) <= tol, axis=1)
+        touching = np.abs(z - h) <= tol
+        # vertices on the surface: a contact line, where the body's velocity must be
+        # tangent to the flat surface for the problem to be well posed (checked in solve)
+        self._contact_points = self.triangles[touching]
+        in_plane = np.all(touching, axis=1)
         if np.any(in_plane):
             raise StokesError(
                 f"{int(in_plane.sum())} face(s) lie in the free surface z = {h}; "
                 "a body may touch the surface along edges but not lie in it")
         return h
+
+    def _check_contact_line(self, velocity, angular_velocity, origin):
+        """Warn when a contact line on the free surface moves normal to it.
+
+        The flat free surface cannot follow such a motion: the body's normal velocity
+        jumps to its image's opposite value at the contact line, and the force diverges
+        (logarithmically) under mesh refinement.
+        """
+        points = getattr(self, "_contact_points", None)
+        if points is None or len(points) == 0:
+            return
+        u = velocity + np.cross(angular_velocity, points - origin)
+        scale = max(float(np.abs(velocity).max()),
+                    float(np.abs(angular_velocity).max() * np.ptp(self.triangles)), 1e-300)
+        if np.abs(u[:, 2]).max() > 1e-9 * scale:
+            warnings.warn(
+                "the body touches the free surface and its contact points move normal to "
+                "it; a flat free surface cannot follow, the result is mesh-dependent "
+                "(diverges under refinement)", RuntimeWarning, stacklevel=3)
 
     def _regularisation(self, eps, eps_rel):
         if eps is None:
@@ -351,6 +379,10 @@ class StokesProblem:
         RigidMotionResult
         """
         face_velocity, origin = self.rigid_velocity(velocity, angular_velocity, origin)
+        self._check_contact_line(_as_vector3(velocity, "velocity"),
+                                 _as_vector3(np.zeros(3) if angular_velocity is None
+                                             else angular_velocity, "angular_velocity"),
+                                 origin)
         traction = -self.solve_density(face_velocity)
         return self._result(traction, origin)
 
