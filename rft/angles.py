@@ -51,6 +51,9 @@ import math
 import numpy as np
 from numba import njit
 
+# rft.backends' package __init__ imports only the light base module: no import cycle.
+from rft.backends._validate import OK, _element_error, as_elements, raise_element_error
+
 __all__ = ["element_angles", "local_frame", "VERTICAL_RTOL"]
 
 VERTICAL_RTOL = 1e-10
@@ -104,35 +107,38 @@ def _element_trig(nx, ny, nz, vx, vy, vz):
 
 @njit(**KERNEL_FLAGS)
 def _angles_kernel(normals, velocities, beta, gamma, psi):
+    """Angles of every element; returns (error code, index of the first bad element)."""
     for i in range(normals.shape[0]):
-        _, _, cb, sb, cg, sg, cp, sp = _element_trig(
-            normals[i, 0], normals[i, 1], normals[i, 2],
-            velocities[i, 0], velocities[i, 1], velocities[i, 2])
+        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
+        vx, vy, vz = velocities[i, 0], velocities[i, 1], velocities[i, 2]
+        code = _element_error(nx, ny, nz, vx, vy, vz)
+        if code != OK:
+            return code, i
+        _, _, cb, sb, cg, sg, cp, sp = _element_trig(nx, ny, nz, vx, vy, vz)
         # cos >= 0 for all three, so atan2 returns the angle in [-pi/2, pi/2].
         beta[i] = math.atan2(sb, cb)
         gamma[i] = math.atan2(sg, cg)
         psi[i] = math.atan2(sp, cp)
+    return OK, -1
 
 
 @njit(**KERNEL_FLAGS)
 def _frame_kernel(normals, velocities, r_hat, theta_hat):
+    """r_hat, theta_hat of every element; returns (error code, index of first bad element)."""
     for i in range(normals.shape[0]):
-        rx, ry, _, _, _, _, _, _ = _element_trig(
-            normals[i, 0], normals[i, 1], normals[i, 2],
-            velocities[i, 0], velocities[i, 1], velocities[i, 2])
+        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
+        vx, vy, vz = velocities[i, 0], velocities[i, 1], velocities[i, 2]
+        code = _element_error(nx, ny, nz, vx, vy, vz)
+        if code != OK:
+            return code, i
+        rx, ry, _, _, _, _, _, _ = _element_trig(nx, ny, nz, vx, vy, vz)
         r_hat[i, 0] = rx
         r_hat[i, 1] = ry
         r_hat[i, 2] = 0.0
         theta_hat[i, 0] = -ry
         theta_hat[i, 1] = rx
         theta_hat[i, 2] = 0.0
-
-
-def _checked(normals, velocities):
-    # Imported here so that rft.angles and rft.backends do not import each other at load time.
-    from rft.backends._validate import check_elements_numpy
-
-    return check_elements_numpy(normals, velocities)
+    return OK, -1
 
 
 def element_angles(normals, velocities):
@@ -159,10 +165,11 @@ def element_angles(normals, velocities):
     ValueError
         On wrong shapes, non-finite entries, zero velocities or non-unit normals.
     """
-    n, v, single = _checked(normals, velocities)
+    n, v, single = as_elements(normals, velocities)
     m = n.shape[0]
     beta, gamma, psi = np.empty(m), np.empty(m), np.empty(m)
-    _angles_kernel(n, v, beta, gamma, psi)
+    code, index = _angles_kernel(n, v, beta, gamma, psi)
+    raise_element_error(code, index, n, v)
     if single:
         return beta[0], gamma[0], psi[0]
     return beta, gamma, psi
@@ -183,10 +190,11 @@ def local_frame(normals, velocities):
     r_hat, theta_hat, z_hat : (m, 3) float
         Orthonormal, right-handed, horizontal ``r_hat`` along the horizontal motion.
     """
-    n, v, single = _checked(normals, velocities)
+    n, v, single = as_elements(normals, velocities)
     m = n.shape[0]
     r_hat, theta_hat = np.empty((m, 3)), np.empty((m, 3))
-    _frame_kernel(n, v, r_hat, theta_hat)
+    code, index = _frame_kernel(n, v, r_hat, theta_hat)
+    raise_element_error(code, index, n, v)
     z_hat = np.zeros((m, 3))
     z_hat[:, 2] = 1.0
     if single:

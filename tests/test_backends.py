@@ -279,8 +279,13 @@ def test_known_public_bugs_fail_these_checks(bug):
     matches_exact = all(np.allclose(buggy(*bg), ax_az, atol=5e-4) for bg, ax_az in exact.items())
     dissipates = li_dissipation_over_square(buggy) < 0
     assert not (matches_exact and dissipates)
-    if bug == "cd_swap":
-        assert not dissipates     # the swap breaks dissipation itself
+    # Which check catches which (the reference credits dissipation with both, but Cm11 = 0.007
+    # is too small to break it: max alpha.v stays -0.0515): the Cm11 bug gives
+    # alpha_x(0, 0) = 0.129; the swap is non-dissipative on 29 % of the square.
+    if bug == "cm11_sin":
+        assert not matches_exact and dissipates
+    else:
+        assert not dissipates
 
 
 @settings(max_examples=60, deadline=None)
@@ -436,7 +441,7 @@ def test_rft3d_dissipates_on_every_leading_element(n, v, coefficients):
 def test_rft3d_raw_fit_dissipation_fraction():
     # Without the tension flip and the alpha_t flip the fit itself is not always dissipative;
     # set B less often than set A (reference, section 3). Measured on 200k random leading
-    # elements: A 0.9994, B 0.9878.
+    # elements: A 0.9995, B 0.9880 dissipative.
     n, v = naive.random_leading_elements(20000, seed=4)
     fraction = {s: np.mean(np.einsum("ij,ij->i", generic_alpha(n, v, s), v) < 0) for s in "AB"}
     assert fraction["A"] > 0.998 and 0.98 < fraction["B"] < fraction["A"]
