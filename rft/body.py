@@ -93,8 +93,7 @@ class Body:
         self.centroids = np.ascontiguousarray(triangles.mean(axis=1))
         self.normals = np.ascontiguousarray(cross / doubled_area[:, None])
         self.areas = np.ascontiguousarray(0.5 * doubled_area)
-        for name in ("vertices", "faces", "triangles", "centroids", "normals", "areas"):
-            getattr(self, name).flags.writeable = False
+        self._freeze()
         # length scale for ray offsets and tolerances
         self.scale = float(np.linalg.norm(np.ptp(vertices, axis=0)))
         self._intersectors = {}
@@ -131,6 +130,15 @@ class Body:
         state = self.__dict__.copy()
         state["_intersectors"] = {}
         return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._freeze()
+
+    def _freeze(self):
+        # read-only face data: shared by every query (and one numba signature for all bodies)
+        for name in ("vertices", "faces", "triangles", "centroids", "normals", "areas"):
+            getattr(self, name).flags.writeable = False
 
     def ray_intersector(self, engine: str = "auto"):
         """Ray intersector on the body-frame mesh, built once and cached.

@@ -275,7 +275,8 @@ class _Poses:
         k = self.k
 
         def broadcast(array, tail):
-            return np.ascontiguousarray(np.broadcast_to(array, (k,) + tail))
+            # always a fresh writable C array: numba compiles read-only arrays separately
+            return np.array(np.broadcast_to(array, (k,) + tail), dtype=np.float64, order="C")
 
         self.position = broadcast(position, (3,))
         self.rotation = broadcast(rotation, (3, 3))
