@@ -207,10 +207,27 @@ def _leading_faces(triangles, normals, areas, faces, rotations, positions, veloc
                 weight = 1.0
             else:
                 continue  # trailing face
-            s1, s0, m1x, m1y, m1z, m0x, m0y, m0z = _submerged_moments(
-                ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, areas[f])
-            if s0 <= 0.0:
-                continue  # only a vertex or an edge touches the surface
+            area = areas[f]
+            if da > 0.0 and db > 0.0 and dc > 0.0:
+                # fully submerged (the common case): M0 = A R c, and R c is known
+                dsum = da + db + dc
+                q = area / 12.0
+                s1 = area * dsum * third
+                s0 = area
+                m1x = q * (ax * da + bx * db + cx * dc + 3.0 * ox * dsum)
+                m1y = q * (ay * da + by * db + cy * dc + 3.0 * oy * dsum)
+                m1z = q * (az * da + bz * db + cz * dc + 3.0 * oz * dsum)
+                w0x = area * rx
+                w0y = area * ry
+                w0z = area * rz
+            else:
+                s1, s0, m1x, m1y, m1z, m0x, m0y, m0z = _submerged_moments(
+                    ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area)
+                if s0 <= 0.0:
+                    continue  # only a vertex or an edge touches the surface
+                w0x = r00 * m0x + r01 * m0y + r02 * m0z
+                w0y = r10 * m0x + r11 * m0y + r12 * m0z
+                w0z = r20 * m0x + r21 * m0y + r22 * m0z
             out_pose[m] = k
             out_face[m] = f
             out_weight[m] = weight
@@ -225,9 +242,9 @@ def _leading_faces(triangles, normals, areas, faces, rotations, positions, veloc
             out_moments[m, 2] = weight * (r00 * m1x + r01 * m1y + r02 * m1z)
             out_moments[m, 3] = weight * (r10 * m1x + r11 * m1y + r12 * m1z)
             out_moments[m, 4] = weight * (r20 * m1x + r21 * m1y + r22 * m1z)
-            out_moments[m, 5] = weight * (r00 * m0x + r01 * m0y + r02 * m0z)
-            out_moments[m, 6] = weight * (r10 * m0x + r11 * m0y + r12 * m0z)
-            out_moments[m, 7] = weight * (r20 * m0x + r21 * m0y + r22 * m0z)
+            out_moments[m, 5] = weight * w0x
+            out_moments[m, 6] = weight * w0y
+            out_moments[m, 7] = weight * w0z
             m += 1
     return m
 
