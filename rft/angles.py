@@ -61,8 +61,8 @@ VERTICAL_RTOL = 1e-10
 
 # Kernel flags: "contract" lets LLVM fuse multiply-adds (no change to NaN/inf semantics, unlike
 # full fastmath); error_model="numpy" drops the per-division ZeroDivisionError branch so that
-# the loops vectorize.
-KERNEL_FLAGS = dict(cache=True, fastmath={"contract"}, error_model="numpy")
+# the loops vectorize; nogil lets callers evaluate backends from several threads.
+KERNEL_FLAGS = dict(cache=True, nogil=True, fastmath={"contract"}, error_model="numpy")
 
 
 @njit(**KERNEL_FLAGS)

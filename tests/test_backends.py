@@ -136,6 +136,19 @@ def test_broken_builtin_is_listed_as_unavailable(clean_registry, monkeypatch):
         get_backend("ghost")
 
 
+class Named(Backend):
+    def __init__(self, name="x"):
+        self.table_name = name
+
+    def alpha(self, normals, velocities):
+        return np.zeros_like(normals)
+
+
+def test_a_backend_may_take_a_parameter_called_name(clean_registry):
+    register_backend("named", Named)
+    assert get_backend("named", name="shipped").table_name == "shipped"
+
+
 class FakeEntryPoint:
     def __init__(self, name, value, load):
         self.name, self.value, self._load = name, value, load
@@ -179,7 +192,8 @@ def test_entry_point_plugins_good_broken_and_conflicting(clean_registry, monkeyp
     dict(name="rft3d", mu=0.21, rho_c=1310.0, coefficients="B"), dict(name="rft3d", xi_n=5e5),
     dict(name="dynamic", base="rft3d", lam=1.0, rho=1500.0, xi_n=1e5)])
 def test_params_rebuild_an_equal_backend_and_metadata(backend):
-    backend = get_backend(**backend)
+    params = dict(backend)
+    backend = get_backend(params.pop("name"), **params)
     again = get_backend(backend.name, **backend.params())
     n, v = naive.random_leading_elements(50)
     np.testing.assert_array_equal(again.alpha(n, v), backend.alpha(n, v))
@@ -395,6 +409,18 @@ def test_rft3d_generic_reference_values():
     backend = rft3d_backend()
     np.testing.assert_allclose(backend.alpha(n, v) / backend.xi_n, generic_alpha(n, v, "A"),
                                atol=1e-12)
+
+
+def test_rft3d_follows_the_reference_across_the_n_z_branch_cut():
+    # With n_r > 0, beta jumps from -pi/2 (n_z >= 0, -0.0 included) to +pi/2 (n_z < 0) and this
+    # fit, unlike Li's, differs there: the vertical plate's value depends on the side.
+    v = np.array([[1.0, 0, 0]] * 3)
+    n = np.array([[1.0, 0, 0.0], [1.0, 0, -0.0], unit((1.0, 0, -1e-9))])
+    alpha = generic_alpha(n, v)
+    np.testing.assert_allclose(alpha[:2], [[-0.22945, 0, 0.08870]] * 2, atol=1e-12)
+    np.testing.assert_allclose(alpha[2], [-0.19185, 0, 0.07462], atol=1e-8)
+    li = li_generic().alpha(n, v)
+    np.testing.assert_allclose(li[2], li[0], atol=1e-8)     # Li's fit is continuous there
 
 
 def test_rft3d_material_scale():

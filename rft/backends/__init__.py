@@ -169,7 +169,7 @@ def check_parameters(name, cls, params):
                         f"{', '.join(accepted) or '(none)'}")
 
 
-def get_backend(name, **params):
+def get_backend(name, /, **params):
     """A backend instance by registry name.
 
     Parameters
@@ -178,7 +178,8 @@ def get_backend(name, **params):
         Registry name (see :func:`list_backends`). A Backend instance is returned unchanged
         (without parameters), so functions can accept either.
     **params
-        Parameters of that backend, e.g. ``zeta=1e6`` for ``"li2013"``.
+        Parameters of that backend, e.g. ``zeta=1e6`` for ``"li2013"``. (``name`` is
+        positional-only, so a backend may itself take a parameter called ``name``.)
 
     Returns
     -------

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from rft.angles import KERNEL_FLAGS
 from rft.backends._validate import (
     OK, _element_error, as_elements, check_real, raise_element_error)
 from rft.backends.base import Backend
@@ -28,7 +29,7 @@ from rft.backends.base import Backend
 __all__ = ["Dynamic"]
 
 
-@njit(cache=True)
+@njit(**KERNEL_FLAGS)
 def _inertial_kernel(normals, velocities, coefficient, out):
     """-n coefficient v_n^2 on leading elements (v_n > 0), 0 elsewhere; returns (code, index)."""
     for i in range(normals.shape[0]):
