@@ -427,6 +427,7 @@ def test_rft3d_material_scale():
     # the reference's values, to the digits it gives (half a unit in the last place)
     assert material_scale(0.38, 1638.0) == pytest.approx(4.36e5, abs=0.005e5)
     assert material_scale(0.21, 1310.0) == pytest.approx(1.28e5, abs=0.005e5)
+    assert isinstance(rft3d_backend(), RFT3D)
     assert rft3d_backend().xi_n == pytest.approx(naive.xi_n(0.38, 1638.0), rel=1e-15)
     assert get_backend("rft3d", mu=0.38, rho_c=1638.0, g=1.62).xi_n == pytest.approx(
         material_scale(0.38, 1638.0) * 1.62 / 9.81, rel=1e-14)
@@ -495,6 +496,7 @@ def test_rft3d_friction_cap_and_compressive_normal(n, v, mu_s):
     (dict(mu=0.38, rho_c=1600.0, g=0.0), "'g' must be > 0"),
     (dict(xi_n=-1.0), "'xi_n' must be > 0"),
     (dict(xi_n=1.0, mu=0.3), "either 'xi_n' or"),
+    (dict(xi_n=1.0, g=9.81), "not both"),
     (dict(xi_n=1.0, mu_s=-0.1), "'mu_s' must be >= 0"),
     (dict(xi_n=1.0, coefficients="C"), "unknown coefficient set 'C'; known sets: A, B"),
     (dict(xi_n=1.0, coefficients=np.zeros((3, 19))), r"\(3, 20\)"),

@@ -171,6 +171,13 @@ def rfp(beta, gamma, coefficients=GENERIC):
     return alpha_x, alpha_z
 
 
+def _medium_set(medium):
+    """(coefficient vector in N/m^3, description) of a named medium."""
+    if medium not in MEDIA:
+        raise ValueError(f"li2013: unknown medium {medium!r}; known media: {', '.join(MEDIA)}")
+    return _coefficient_vector(MEDIA[medium]), _MEDIA_DESCRIPTIONS[medium]
+
+
 class Li2013(Backend):
     """Li, Zhang & Goldman (2013) RFT: Fourier fit of the resistive force plots.
 
@@ -203,11 +210,10 @@ class Li2013(Backend):
     medium = "generic"
 
     def __init__(self, zeta=None, medium=None, coefficients=None):
-        given = [k for k, x in (("zeta", zeta), ("medium", medium)) if x is not None]
         if medium is not None and (zeta is not None or coefficients is not None):
             raise ValueError("li2013: give 'medium' alone (its set carries its own scale), "
                              "not together with 'zeta' or 'coefficients'")
-        if not given and coefficients is None:
+        if zeta is None and medium is None and coefficients is None:
             raise ValueError(
                 "li2013 needs one of: zeta (N/m^3, scales the generic fit), medium (one of "
                 f"{', '.join(MEDIA)}), or coefficients (9 values {', '.join(COEFFICIENT_NAMES)})")
@@ -216,16 +222,12 @@ class Li2013(Backend):
         self._medium_name = medium
         self._user_coefficients = None
         if medium is not None:
-            if medium not in MEDIA:
-                raise ValueError(f"li2013: unknown medium {medium!r}; known media: "
-                                 f"{', '.join(MEDIA)}")
-            vector = _coefficient_vector(MEDIA[medium])
-            self.medium = _MEDIA_DESCRIPTIONS[medium]
+            vector, self.medium = _medium_set(medium)
         elif coefficients is not None:
             vector = _coefficient_vector(coefficients)
             self._user_coefficients = dict(zip(COEFFICIENT_NAMES, vector.tolist()))
-            scale = 1.0 if self._zeta is None else self._zeta
-            vector = vector * scale
+            if self._zeta is not None:
+                vector = vector * self._zeta
             self.medium = "user coefficient set" + (
                 "" if self._zeta is None else f" scaled by zeta = {self._zeta:g} N/m^3")
         else:

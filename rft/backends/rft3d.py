@@ -229,6 +229,24 @@ def generic_alpha(normals, velocities, coefficients="A"):
     return _evaluate(normals, velocities, _flat(c), 1.0, 0.0, False)
 
 
+def _material(mu, rho_c, g, xi_n):
+    """(xi_n, the parameters given, medium description) from either form of the medium."""
+    if xi_n is not None:
+        if mu is not None or rho_c is not None or g is not None:
+            raise ValueError("rft3d: give either 'xi_n' or 'mu' and 'rho_c' (and 'g'), not both")
+        xi_n = check_real("xi_n", xi_n, minimum=0.0, strict=True, backend="rft3d")
+        return xi_n, {"xi_n": xi_n}, f"xi_n = {xi_n:.6g} N/m^3"
+    if mu is None or rho_c is None:
+        raise ValueError("rft3d needs 'mu' and 'rho_c' (internal friction, critical bulk "
+                         "density in kg/m^3; 'g' optional) or 'xi_n' (N/m^3)")
+    mu = check_real("mu", mu, minimum=0.0, strict=True, backend="rft3d")
+    rho_c = check_real("rho_c", rho_c, minimum=0.0, strict=True, backend="rft3d")
+    g = check_real("g", 9.81 if g is None else g, minimum=0.0, strict=True, backend="rft3d")
+    xi_n = material_scale(mu, rho_c, g)
+    medium = f"mu = {mu:g}, rho_c = {rho_c:g} kg/m^3, g = {g:g} m/s^2 (xi_n = {xi_n:.6g} N/m^3)"
+    return xi_n, {"mu": mu, "rho_c": rho_c, "g": g}, medium
+
+
 class RFT3D(Backend):
     """3D-RFT (Agarwal, Goldman & Kamrin 2023): polynomial fit with surface friction.
 
@@ -241,8 +259,8 @@ class RFT3D(Backend):
         Internal friction coefficient of the medium (e.g. 0.38 for glass beads).
     rho_c : float, optional
         Critical-state bulk density, kg/m^3 (e.g. 1638).
-    g : float, default 9.81
-        Gravity, m/s^2.
+    g : float, optional
+        Gravity, m/s^2 (default 9.81; with ``mu`` and ``rho_c`` only).
     xi_n : float, optional
         Material scale (N/m^3), instead of ``mu`` and ``rho_c``.
     mu_s : float, default 0.4
@@ -263,26 +281,9 @@ class RFT3D(Backend):
     name = "rft3d"
     description = "Agarwal, Goldman & Kamrin 2023 3D-RFT fit with surface friction"
 
-    def __init__(self, mu=None, rho_c=None, g=9.81, xi_n=None, mu_s=DEFAULT_MU_S,
+    def __init__(self, mu=None, rho_c=None, g=None, xi_n=None, mu_s=DEFAULT_MU_S,
                  coefficients="A"):
-        self._given = {}
-        if xi_n is not None:
-            if mu is not None or rho_c is not None:
-                raise ValueError("rft3d: give either 'xi_n' or 'mu' and 'rho_c', not both")
-            self.xi_n = check_real("xi_n", xi_n, minimum=0.0, strict=True, backend="rft3d")
-            self._given["xi_n"] = self.xi_n
-            self.medium = f"xi_n = {self.xi_n:.6g} N/m^3"
-        elif mu is not None and rho_c is not None:
-            mu = check_real("mu", mu, minimum=0.0, strict=True, backend="rft3d")
-            rho_c = check_real("rho_c", rho_c, minimum=0.0, strict=True, backend="rft3d")
-            g = check_real("g", g, minimum=0.0, strict=True, backend="rft3d")
-            self.xi_n = material_scale(mu, rho_c, g)
-            self._given.update(mu=mu, rho_c=rho_c, g=g)
-            self.medium = (f"mu = {mu:g}, rho_c = {rho_c:g} kg/m^3, g = {g:g} m/s^2 "
-                           f"(xi_n = {self.xi_n:.6g} N/m^3)")
-        else:
-            raise ValueError("rft3d needs 'mu' and 'rho_c' (internal friction, critical bulk "
-                             "density in kg/m^3; 'g' optional) or 'xi_n' (N/m^3)")
+        self.xi_n, self._given, self.medium = _material(mu, rho_c, g, xi_n)
         self.mu_s = check_real("mu_s", mu_s, minimum=0.0, backend="rft3d")
         self._coefficients, self._set_name = _coefficient_array(coefficients)
         self._flat_coefficients = _flat(self._coefficients)
