@@ -103,7 +103,8 @@ def _builtin(name):
 def _names():
     """Every registered name, built-ins first."""
     plugins = _plugins()
-    return [*_BUILTINS, *plugins, *(k for k in _runtime if k not in _BUILTINS and k not in plugins)]
+    extra = [k for k in _runtime if k not in _BUILTINS and k not in plugins]
+    return [*_BUILTINS, *plugins, *extra]
 
 
 def _lookup(name):
