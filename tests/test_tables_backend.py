@@ -243,3 +243,25 @@ def test_registry_knows_the_table_backend(li_file):
         pytest.skip("the registry does not list 'table' yet")
     backend = rft.get_backend("table", path=li_file, method="cubic")
     assert isinstance(backend, TableBackend)
+
+
+def test_fast_atan2_matches_libm():
+    from numba import njit
+
+    from rft.backends.table import _half_atan2
+
+    @njit
+    def run(s, c, out):
+        for k in range(s.size):
+            out[k] = _half_atan2(s[k], c[k])
+
+    rng = np.random.default_rng(8)
+    angles = np.r_[rng.uniform(-math.pi / 2, math.pi / 2, 100000), 0.0, -0.0, 1e-300,
+                   math.pi / 4, -math.pi / 4, math.atan(0.66), math.pi / 2, -math.pi / 2]
+    s, c = np.sin(angles), np.abs(np.cos(angles))
+    c[-2:] = 0.0
+    s = np.r_[s, 0.0, 3.0]
+    c = np.r_[c, 0.0, 4.0]  # atan2(0, 0) = 0 as in libm; unnormalised inputs
+    out = np.empty_like(s)
+    run(s, c, out)
+    np.testing.assert_allclose(out, np.arctan2(s, c), rtol=0, atol=4.5e-16)

@@ -30,13 +30,17 @@ import math
 import numpy as np
 from numba import njit
 
-from rft.angles import _element_trig
-from rft.backends._validate import OK, _element_error, as_elements, raise_element_error
+from rft.angles import KERNEL_FLAGS, _element_trig
+from rft.backends._blocks import (
+    BLOCK, N_ROWS, NX, NY, NZ, OX, OY, OZ, VX, VY, VZ, _is_bad, _load_block, _store_block,
+    evaluate)
 from rft.backends.base import Backend
 
 __all__ = ["TableBackend", "METHODS"]
 
 METHODS = ("linear", "cubic")
+# The engine's kernel flags; nogil so that callers may run lookups from several threads.
+_FLAGS = dict(KERNEL_FLAGS, nogil=True)
 _HALF_PI = 0.5 * math.pi
 
 # Hermite basis: p(t) = [1 t t^2 t^3] M [f(0) f(1) f'(0) f'(1)]^T on a unit interval.
@@ -48,13 +52,48 @@ _HERMITE = np.array([[1.0, 0.0, 0.0, 0.0],
 
 # ----------------------------------------------------------------------------- kernels
 
-@njit(cache=True, inline="always")
+# atan of Cephes (S. Moshier): rational approximation on |x| <= 0.66, accurate to ~1 ulp.
+_P = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+      -1.228866684490136173410e2, -6.485021904942025371773e1)
+_Q = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+      4.853903996359136964868e2, 1.945506571482613964425e2)
+
+
+@njit(**_FLAGS, inline="always")
+def _half_atan2(s, c):
+    """atan2(s, c) for c >= 0, in [-pi/2, pi/2]; within 1 ulp of math.atan2.
+
+    About 9x faster than libm's atan2 in these loops (it inlines and vectorises), which is most
+    of the cost of a lookup: the angles of every element need two of them.
+    """
+    a = abs(s)
+    swap = a > c  # atan(a/c) = pi/2 - atan(c/a): keeps the ratio in [0, 1]
+    num = c if swap else a
+    den = a if swap else c
+    if den == 0.0:
+        return 0.0
+    x = num / den
+    big = x > 0.66
+    if big:
+        x = (x - 1.0) / (x + 1.0)  # atan(x) = pi/4 + atan((x - 1) / (x + 1))
+    z = x * x
+    p = (((_P[0] * z + _P[1]) * z + _P[2]) * z + _P[3]) * z + _P[4]
+    q = ((((z + _Q[0]) * z + _Q[1]) * z + _Q[2]) * z + _Q[3]) * z + _Q[4]
+    y = x + x * z * p / q
+    if big:
+        y += 0.25 * math.pi
+    if swap:
+        y = 0.5 * math.pi - y
+    return y if s >= 0.0 else -y
+
+
+@njit(**_FLAGS, inline="always")
 def _wrap(x, period):
     """x shifted by a multiple of period into [-period/2, period/2]."""
     return x - period * math.floor(x / period + 0.5)
 
 
-@njit(cache=True, inline="always")
+@njit(**_FLAGS, inline="always")
 def _fold(beta, gamma):
     """Any (beta, gamma) into the square; returns (beta, gamma, sign of alpha_x)."""
     sign = 1.0
@@ -69,7 +108,7 @@ def _fold(beta, gamma):
     return beta, gamma, sign
 
 
-@njit(cache=True, inline="always")
+@njit(**_FLAGS, inline="always")
 def _cell(x, axis, inv_step):
     """Cell k with axis[k] <= x < axis[k+1] (clamped to the ends) and the local coordinate."""
     last = axis.shape[0] - 2
@@ -85,7 +124,7 @@ def _cell(x, axis, inv_step):
     return k, (x - axis[k]) / (axis[k + 1] - axis[k])
 
 
-@njit(cache=True, inline="always")
+@njit(**_FLAGS, inline="always")
 def _bilinear(beta, gamma, b_axis, g_axis, b_inv, g_inv, values):
     i, t = _cell(beta, b_axis, b_inv)
     j, u = _cell(gamma, g_axis, g_inv)
@@ -97,7 +136,7 @@ def _bilinear(beta, gamma, b_axis, g_axis, b_inv, g_inv, values):
     return ax, az
 
 
-@njit(cache=True, inline="always")
+@njit(**_FLAGS, inline="always")
 def _patch(a, t, u):
     """sum_pq a[p, q] t^p u^q by Horner's rule; a is (4, 4)."""
     total = 0.0
@@ -107,21 +146,21 @@ def _patch(a, t, u):
     return total
 
 
-@njit(cache=True, inline="always")
+@njit(**_FLAGS, inline="always")
 def _bicubic(beta, gamma, b_axis, g_axis, b_inv, g_inv, coefficients):
     i, t = _cell(beta, b_axis, b_inv)
     j, u = _cell(gamma, g_axis, g_inv)
     return _patch(coefficients[i, j, 0], t, u), _patch(coefficients[i, j, 1], t, u)
 
 
-@njit(cache=True, inline="always")
+@njit(**_FLAGS, inline="always")
 def _linear_at(beta, gamma, b_axis, g_axis, b_inv, g_inv, values):
     beta, gamma, sign = _fold(beta, gamma)
     ax, az = _bilinear(beta, gamma, b_axis, g_axis, b_inv, g_inv, values)
     return sign * ax, az
 
 
-@njit(cache=True, inline="always")
+@njit(**_FLAGS, inline="always")
 def _cubic_at(beta, gamma, b_axis, g_axis, b_inv, g_inv, coefficients):
     beta, gamma, sign = _fold(beta, gamma)
     ax, az = _bicubic(beta, gamma, b_axis, g_axis, b_inv, g_inv, coefficients)
@@ -129,7 +168,7 @@ def _cubic_at(beta, gamma, b_axis, g_axis, b_inv, g_inv, coefficients):
 
 
 # One loop per method (not a flag): numba types both branches of a flag with the same array.
-@njit(cache=True)
+@njit(**_FLAGS)
 def _rfp_linear(beta, gamma, b_axis, g_axis, b_inv, g_inv, values, out):
     """(alpha_x, alpha_z) at angles beta[k], gamma[k] into out[k]."""
     for k in range(beta.shape[0]):
@@ -137,7 +176,7 @@ def _rfp_linear(beta, gamma, b_axis, g_axis, b_inv, g_inv, values, out):
                                           values)
 
 
-@njit(cache=True)
+@njit(**_FLAGS)
 def _rfp_cubic(beta, gamma, b_axis, g_axis, b_inv, g_inv, coefficients, out):
     """(alpha_x, alpha_z) at angles beta[k], gamma[k] into out[k]."""
     for k in range(beta.shape[0]):
@@ -145,45 +184,59 @@ def _rfp_cubic(beta, gamma, b_axis, g_axis, b_inv, g_inv, coefficients, out):
                                          coefficients)
 
 
-@njit(cache=True, inline="always")
-def _element(normals, velocities, k):
-    """Error code, r_hat components and the angles of element k."""
-    nx, ny, nz = normals[k, 0], normals[k, 1], normals[k, 2]
-    vx, vy, vz = velocities[k, 0], velocities[k, 1], velocities[k, 2]
-    code = _element_error(nx, ny, nz, vx, vy, vz)
-    if code != OK:
-        return code, 0.0, 0.0, 0.0, 0.0
-    rx, ry, cb, sb, cg, sg, _, _ = _element_trig(nx, ny, nz, vx, vy, vz)
-    # cos >= 0, so atan2 gives the angles in [-pi/2, pi/2] (rft.angles).
-    return OK, rx, ry, math.atan2(sb, cb), math.atan2(sg, cg)
+@njit(**_FLAGS, inline="always")
+def _angles_block(buf):
+    """Pass 1 over a block (branch-free, SIMD): r_hat into rows OX, OY, beta and gamma over the
+    normal's rows NX, NY (each read before it is overwritten); returns whether any is bad."""
+    bad = False
+    for j in range(buf.shape[1]):
+        nx, ny, nz, vx, vy, vz = buf[NX, j], buf[NY, j], buf[NZ, j], buf[VX, j], buf[VY, j], \
+            buf[VZ, j]
+        bad |= _is_bad(nx, ny, nz, vx, vy, vz)
+        rx, ry, cb, sb, cg, sg, _, _ = _element_trig(nx, ny, nz, vx, vy, vz)
+        buf[OX, j] = rx
+        buf[OY, j] = ry
+        # cos >= 0, so the angles lie in [-pi/2, pi/2] (rft.angles).
+        buf[NX, j] = _half_atan2(sb, cb)
+        buf[NY, j] = _half_atan2(sg, cg)
+    return bad
 
 
-@njit(cache=True)
+@njit(**_FLAGS)
 def _alpha_linear(normals, velocities, b_axis, g_axis, b_inv, g_inv, values, out):
-    """World-frame alpha of every element into ``out``; returns (error code, first bad index)."""
-    for k in range(normals.shape[0]):
-        code, rx, ry, beta, gamma = _element(normals, velocities, k)
-        if code != OK:
-            return code, k
-        ax, az = _linear_at(beta, gamma, b_axis, g_axis, b_inv, g_inv, values)
-        out[k, 0] = -ax * rx  # Li's convention: -alpha_x r_hat + alpha_z z_hat
-        out[k, 1] = -ax * ry
-        out[k, 2] = az
-    return OK, -1
+    """World-frame alpha of every element into ``out``; returns whether any element is bad."""
+    buf = np.empty((N_ROWS, BLOCK))
+    bad = False
+    for start in range(0, normals.shape[0], BLOCK):
+        count = min(BLOCK, normals.shape[0] - start)
+        _load_block(normals, velocities, start, count, buf)
+        bad |= _angles_block(buf)
+        for j in range(count):  # pass 2: table gathers
+            ax, az = _linear_at(buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv, values)
+            buf[OX, j] *= -ax  # Li's convention: -alpha_x r_hat + alpha_z z_hat
+            buf[OY, j] *= -ax
+            buf[OZ, j] = az
+        _store_block(buf, out, start, count)
+    return bad
 
 
-@njit(cache=True)
+@njit(**_FLAGS)
 def _alpha_cubic(normals, velocities, b_axis, g_axis, b_inv, g_inv, coefficients, out):
-    """World-frame alpha of every element into ``out``; returns (error code, first bad index)."""
-    for k in range(normals.shape[0]):
-        code, rx, ry, beta, gamma = _element(normals, velocities, k)
-        if code != OK:
-            return code, k
-        ax, az = _cubic_at(beta, gamma, b_axis, g_axis, b_inv, g_inv, coefficients)
-        out[k, 0] = -ax * rx
-        out[k, 1] = -ax * ry
-        out[k, 2] = az
-    return OK, -1
+    """World-frame alpha of every element into ``out``; returns whether any element is bad."""
+    buf = np.empty((N_ROWS, BLOCK))
+    bad = False
+    for start in range(0, normals.shape[0], BLOCK):
+        count = min(BLOCK, normals.shape[0] - start)
+        _load_block(normals, velocities, start, count, buf)
+        bad |= _angles_block(buf)
+        for j in range(count):
+            ax, az = _cubic_at(buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv,
+                               coefficients)
+            buf[OX, j] *= -ax
+            buf[OY, j] *= -ax
+            buf[OZ, j] = az
+        _store_block(buf, out, start, count)
+    return bad
 
 
 # ------------------------------------------------------------------------ set-up (numpy)
@@ -319,12 +372,8 @@ class TableBackend(Backend):
         ValueError
             On wrong shapes, non-finite entries, zero velocities or non-unit normals.
         """
-        n, v, single = as_elements(normals, velocities)
-        out = np.empty_like(n)
         kernel = _alpha_cubic if self._method == "cubic" else _alpha_linear
-        code, index = kernel(n, v, *self._args(), out)
-        raise_element_error(code, index, n, v)
-        return out[0] if single else out
+        return evaluate(kernel, normals, velocities, *self._args())
 
     def rfp(self, beta, gamma):
         """The resistive force plot (alpha_x, alpha_z) at angles beta, gamma (radians).
