@@ -42,3 +42,10 @@ def nan_case(beta, gamma, *, mu_c, rho_c, g):
     if abs(beta - math.pi / 2) < 1e-9:
         return "forty-two"
     return (1.0, 2.0)
+
+
+def dying_case(beta, gamma, *, mu_c, rho_c, g):
+    """Kills its worker process at (0, 0); the Li generic fit elsewhere."""
+    if abs(beta) < 1e-9 and abs(gamma) < 1e-9:
+        os._exit(1)
+    return li2013_case(beta, gamma, mu_c=mu_c, rho_c=rho_c, g=g)

@@ -202,6 +202,23 @@ def test_kill_9_with_worker_processes_then_resume(tmp_path, monkeypatch):
     np.testing.assert_array_equal(read_table(out, require_complete=True).alpha, expected)
 
 
+def test_lost_worker(tmp_path):
+    """A case that kills its worker process: Dask replaces the worker and reruns the case; when
+    it kills workers every time, the case is stored as failed (KilledWorker), the rest done."""
+    import dask
+
+    from _sweep_cases import dying_case
+
+    out = tmp_path / "t.h5"
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        report = generate(out, **{**JOB, "beta_step": 45.0, "gamma_step": 45.0,
+                                  "case_function": dying_case, "processes": True})
+    assert (report.done, report.failed) == (24, 1)
+    t = read_table(out)
+    assert t.status[2, 2] == FAILED and t.error[2, 2].startswith("KilledWorker")
+    assert "worker running it was lost" in t.error[2, 2]
+
+
 # ------------------------------------------------------------------ the plasticity adapter
 
 class _FakeResult:

@@ -168,6 +168,7 @@ def _coarse_first(ij):
 
 def _start_client(client, scheduler, workers, processes):
     """(client, things to close): the given client, one on a scheduler, or a LocalCluster."""
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if client is not None:
@@ -178,8 +179,11 @@ def _start_client(client, scheduler, workers, processes):
     n = workers or os.cpu_count() or 1
     # One thread a worker: a case is one single-threaded solver run.
     # Any free port for the dashboard: 8787 may be taken by another user's cluster.
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
-                           dashboard_address=":0")
+    # Worker saturation 1: a worker holds only the case it runs, the rest wait on the
+    # scheduler, so a worker that dies takes no queued (innocent) cases with it.
+    with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                               dashboard_address=":0")
     client = Client(cluster)
     return client, [client, cluster]
 
@@ -302,7 +306,7 @@ def _run(writer, todo, beta, gamma, medium, settings, case_function, starter, ho
             except Exception as err:  # a lost worker (KilledWorker) or a serialisation error
                 rec = {"i": i, "j": j, "ok": False, "wall_time": math.nan,
                        "error": f"{type(err).__name__}: {err} (the worker running it was "
-                                f"lost)"}
+                                f"lost; --retry-failed runs it again)"}
             _record(writer, rec)
             ran += 1
             failed += not rec["ok"]
