@@ -217,9 +217,82 @@ def _intruder_sdf(px, pz, k, pos, angle, prim_start, prim_count, prim_kind, prim
     return best, c * bnx - s * bnz, s * bnx + c * bnz, part
 
 
+@njit(cache=True)
+def _fold_walls(grid_m, grid_p, i_lo, i_hi, j_lo):
+    """Mirror (symmetry-plane) walls at node columns i_lo, i_hi and node row j_lo.
+
+    A smooth wall is a symmetry plane: adding mirror images of the material points would put
+    on node ``i_lo + k`` what the real points put on ``i_lo - k``, with the normal momentum
+    reversed. Folding the ghost nodes' sums onto their mirrors does exactly that, so the nodes
+    next to a wall get the full kernel support (no spurious boundary force, no penetration,
+    free deformation along the wall). Ghost nodes are then emptied; :func:`_mirror_ghosts`
+    refills their velocities after the update.
+    """
+    nx = grid_m.shape[0]
+    nz = grid_m.shape[1]
+    for j in range(nz):
+        for k in range(1, 4):
+            for (w, g, sgn) in ((i_lo + k, i_lo - k, 1), (i_hi - k, i_hi + k, 1)):
+                if 0 <= g < nx and 0 <= w < nx:
+                    grid_m[w, j] += grid_m[g, j]
+                    grid_p[w, j, 0] -= grid_p[g, j, 0]
+                    grid_p[w, j, 1] += grid_p[g, j, 1]
+                    grid_m[g, j] = 0.0
+                    grid_p[g, j, 0] = 0.0
+                    grid_p[g, j, 1] = 0.0
+        for i0 in (i_lo, i_hi):
+            grid_m[i0, j] *= 2.0
+            grid_p[i0, j, 0] = 0.0
+            grid_p[i0, j, 1] *= 2.0
+    for i in range(nx):
+        for k in range(1, 4):
+            w = j_lo + k
+            g = j_lo - k
+            if 0 <= g < nz:
+                grid_m[i, w] += grid_m[i, g]
+                grid_p[i, w, 0] += grid_p[i, g, 0]
+                grid_p[i, w, 1] -= grid_p[i, g, 1]
+                grid_m[i, g] = 0.0
+                grid_p[i, g, 0] = 0.0
+                grid_p[i, g, 1] = 0.0
+        grid_m[i, j_lo] *= 2.0
+        grid_p[i, j_lo, 0] *= 2.0
+        grid_p[i, j_lo, 1] = 0.0
+    # nodes beyond the side walls (outside the mirrored band) must stay empty
+    for i in range(nx):
+        if i < i_lo or i > i_hi:
+            for j in range(nz):
+                grid_m[i, j] = 0.0
+    for i in range(nx):
+        for j in range(j_lo):
+            grid_m[i, j] = 0.0
+
+
+@njit(cache=True)
+def _mirror_ghosts(grid_v, i_lo, i_hi, j_lo):
+    """Ghost-node velocities = mirror images of the real ones (normal component reversed)."""
+    nx = grid_v.shape[0]
+    nz = grid_v.shape[1]
+    for j in range(nz):
+        grid_v[i_lo, j, 0] = 0.0
+        grid_v[i_hi, j, 0] = 0.0
+        for k in range(1, 4):
+            for (w, g) in ((i_lo + k, i_lo - k), (i_hi - k, i_hi + k)):
+                if 0 <= g < nx and 0 <= w < nx:
+                    grid_v[g, j, 0] = -grid_v[w, j, 0]
+                    grid_v[g, j, 1] = grid_v[w, j, 1]
+    for i in range(nx):
+        grid_v[i, j_lo, 1] = 0.0
+        for k in range(1, 4):
+            g = j_lo - k
+            if 0 <= g < nz:
+                grid_v[i, g, 0] = grid_v[i, j_lo + k, 0]
+                grid_v[i, g, 1] = -grid_v[i, j_lo + k, 1]
+
+
 @njit(cache=True, fastmath=True)
-def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, wall_lo, wall_hi,
-                 floor_friction,
+def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j_lo,
+                 blend_out, blend_width,
                  pos, angle, vel, omega, contact, mu_w, bound_radius,
                  prim_start, prim_count, prim_kind, prim_part, prim_vstart, prim_vcount,
                  prim_radius, prim_centre, verts, part_force):
@@ -228,21 +301,22 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, wall_lo, wall
     ``grid_p`` becomes the node velocity in place. ``part_force`` (n_parts, 2) is set to the force
     the grains exert on each intruder part: -sum m dv / dt over the nodes the part constrains.
 
-    Intruder contact, per node within about one cell of intruder k: blend weight
-    ``w = clip(0.5 - sd / dx, 0, 1)``; if the node approaches the surface (relative normal velocity
-    < 0) its contact velocity is the intruder's (rough) or the Coulomb-limited slip velocity
-    (``mu_w``); a separating node is left free (no tension at the contact). The node velocity moves
-    a fraction w of the way to the contact velocity.
+    Walls: smooth symmetry planes at node columns ``i_lo``, ``i_hi`` and row ``j_lo``
+    (:func:`_fold_walls`, :func:`_mirror_ghosts`).
 
-    Walls (no penetration, separation allowed): nodes within 1.5 dx of x = wall_lo[0] /
-    wall_hi[0] and z = wall_lo[1], or beyond; the floor has Coulomb friction ``floor_friction``
-    (0: smooth).
+    Intruder contact, per node near intruder k: blend weight
+    ``w = clip((blend_out dx - sd) / (blend_width dx), 0, 1)``; if the node approaches the surface
+    (relative normal velocity < 0) its contact velocity is the intruder's (rough) or the
+    Coulomb-limited slip velocity (``mu_w``); a separating node is left free (no tension at the
+    contact). The node velocity moves a fraction w of the way to the contact velocity. Nodes on a
+    wall plane count half in the force (the other half is their mirror image's).
     """
     nx = grid_m.shape[0]
     nz = grid_m.shape[1]
     n_int = pos.shape[0]
     part_force[:, :] = 0.0
     inv_dt = 1.0 / dt
+    _fold_walls(grid_m, grid_p, i_lo, i_hi, j_lo)
     for i in range(nx):
         xi = origin[0] + i * dx
         for j in range(nz):
@@ -252,17 +326,22 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, wall_lo, wall
                 grid_p[i, j, 1] = 0.0
                 continue
             zj = origin[1] + j * dx
+            share = 1.0
+            if i == i_lo or i == i_hi:
+                share *= 0.5
+            if j == j_lo:
+                share *= 0.5
             vx = (grid_p[i, j, 0] / m + dt * gravity[0]) * damping
             vz = (grid_p[i, j, 1] / m + dt * gravity[1]) * damping
             for k in range(n_int):
                 rx = xi - pos[k, 0]
                 rz = zj - pos[k, 1]
-                if rx * rx + rz * rz > (bound_radius[k] + dx) ** 2:
+                if rx * rx + rz * rz > (bound_radius[k] + blend_out * dx) ** 2:
                     continue
                 sd, nxo, nzo, part = _intruder_sdf(xi, zj, k, pos, angle, prim_start, prim_count,
                                                    prim_kind, prim_part, prim_vstart, prim_vcount,
                                                    prim_radius, prim_centre, verts)
-                w = min(max(0.5 - sd / dx, 0.0), 1.0)
+                w = min(max((blend_out * dx - sd) / (blend_width * dx), 0.0), 1.0)
                 if w <= 0.0:
                     continue
                 # rigid-body velocity at the node
@@ -289,27 +368,13 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, wall_lo, wall
                         cvz = vbz + tz * f
                 nvx = vx + w * (cvx - vx)
                 nvz = vz + w * (cvz - vz)
-                part_force[part, 0] -= m * (nvx - vx) * inv_dt
-                part_force[part, 1] -= m * (nvz - vz) * inv_dt
+                part_force[part, 0] -= share * m * (nvx - vx) * inv_dt
+                part_force[part, 1] -= share * m * (nvz - vz) * inv_dt
                 vx = nvx
                 vz = nvz
-            # Wall nodes: every node closer than 1.5 dx to a wall (or beyond it). The first free
-            # node then has its whole B-spline support inside the material, so a geostatic state
-            # is in discrete equilibrium; with only the nodes on or beyond the wall constrained,
-            # the first node inside lacks the support of the missing material, pulls the
-            # bottom row half a cell into the wall and sets off 2-cell pressure banding.
-            if xi < wall_lo[0] + 1.5 * dx and vx < 0.0:
-                vx = 0.0
-            if xi > wall_hi[0] - 1.5 * dx and vx > 0.0:
-                vx = 0.0
-            if zj < wall_lo[1] + 1.5 * dx and vz < 0.0:
-                # Coulomb floor: the normal velocity removed limits the tangential change
-                vt = abs(vx)
-                if vt > 0.0:
-                    vx *= max(0.0, 1.0 - floor_friction * (-vz) / vt)
-                vz = 0.0
             grid_p[i, j, 0] = vx
             grid_p[i, j, 1] = vz
+    _mirror_ghosts(grid_p, i_lo, i_hi, j_lo)
 
 
 @njit(cache=True, parallel=True)  # no fastmath: it would let LLVM assume away the NaN check

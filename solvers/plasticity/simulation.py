@@ -43,9 +43,8 @@ class Bed:
     headroom : float
         Empty grid above the surface, as a fraction of ``height`` (room for heave and for
         intruders that stick out).
-    floor_friction : float
-        Coulomb friction of the floor (0: smooth). Side walls are smooth; all walls are
-        no-penetration with separation allowed.
+
+    Walls (sides and floor) are smooth, no-penetration symmetry planes on grid lines.
     """
 
     width: float
@@ -53,7 +52,6 @@ class Bed:
     dx: float
     ppc: int = 2
     headroom: float = 0.5
-    floor_friction: float = 0.0
 
     def __post_init__(self):
         if not (self.width > 0 and self.height > 0 and self.dx > 0):
@@ -181,6 +179,12 @@ class Simulation:
         if not gravity >= 0:
             raise InputError(f"gravity must be >= 0, got {gravity}")
         self.bed = bed
+        # Contact blend: weight 1 for sd <= (out - width) dx, 0 for sd >= out dx. The design
+        # notes' clip(0.5 - sd/dx, 0, 1) leaves the nodes just outside the surface half free, so a
+        # loaded static wall leaks: grains creep into it and the wall force relaxes toward zero
+        # (a smooth wall at rest fell to 0.5 K0 and kept falling). Full constraint up to the
+        # surface and a one-cell ramp outside it keeps the smoothing in time without the leak.
+        self.blend = (1.0, 1.0)
         self.intruders = list(intruders)
         self.g = float(gravity)
         self.start = start
@@ -216,8 +220,10 @@ class Simulation:
         # a point's stencil fits the grid while it stays in this box
         self.safe_lo = self.origin + 1.0 * dx
         self.safe_hi = self.origin + np.array([self.nx - 2.0, self.nz - 2.0]) * dx
-        self.wall_lo = np.array([0.0, 0.0])
-        self.wall_hi = np.array([bed.width, np.inf])
+        # wall planes (smooth symmetry walls) on node lines x = 0, x = width, z = 0
+        self.i_lo = 3
+        self.i_hi = 3 + int(round(bed.width / dx))
+        self.j_lo = 3
         self._pack_intruders()
         self._check_intruders_inside()
         self._init_points()
@@ -345,7 +351,7 @@ class Simulation:
         damping = np.exp(-self.damping_rate * self.dt)
         gravity = np.array([0.0, -self.g * self.gravity_scale])
         K._grid_update(self.grid_m, self.grid_v, self.origin, self.bed.dx, self.dt, gravity, damping,
-                       self.wall_lo, self.wall_hi, self.bed.floor_friction,
+                       self.i_lo, self.i_hi, self.j_lo, self.blend[0], self.blend[1],
                        self.int_pos, self.int_angle, self.int_vel, self.int_omega, self.int_contact,
                        self.int_mu, self._bound_radius, s["prim_start"], s["prim_count"],
                        s["prim_kind"], s["prim_part"], s["prim_vstart"], s["prim_vcount"],

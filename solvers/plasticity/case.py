@@ -1,0 +1,188 @@
+"""One resistive-force-plot (RFP) case: a plate at attack angle beta moving at intrusion angle gamma.
+
+Conventions (shared/reference/rft_laws.md section 2): the simulation's x axis is r_hat, the
+horizontal direction of motion (for vertical motion: the horizontal direction of the leading
+face's outward normal, x if that is vertical too); z up; gamma > 0 is downward motion, so the
+plate moves along (cos gamma, -sin gamma); the plate's outward normals are
++-(-sin beta, cos beta) (both faces give the same beta); the traction is
+t / |z| = -alpha_x r_hat + alpha_z z_hat, so
+
+    alpha_x = -F . r_hat / (L d),   alpha_z = F . z_hat / (L d)
+
+with F the grains' force per unit thickness on the plate (its at-rest value subtracted), L the
+plate length and d the depth of the plate's centre below the undisturbed surface at each sample.
+"""
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .errors import InputError
+from .material import GLASS_BEADS, Material
+from .shapes import Plate
+from .simulation import Bed, Intruder, Simulation
+from .stats import batch_means
+
+PRESETS = {
+    # production: the convergence study (studies/convergence.py) moves alpha by a few percent
+    # from 12 to 16 cells per length; see the report in the module docstring of that script.
+    "production": dict(cells_per_length=16, travel=0.5),
+    "quick": dict(cells_per_length=8, travel=0.4),
+}
+
+
+@dataclass
+class RFPResult:
+    """alpha of one (beta, gamma) case.
+
+    Attributes
+    ----------
+    beta, gamma : float (rad)
+    alpha_x, alpha_z : float (N/m^3), sign as rft_laws.md section 2
+    stderr_x, stderr_z : float (N/m^3), batch-means standard errors over the window
+    window : (2,) float, travel range (m) the mean is taken over
+    history : dict of arrays ``travel`` (n,), ``alpha_x`` (n,), ``alpha_z`` (n,)
+    metadata : dict, every setting of the run (dx, dt, E, bed, speed, travel, wall_time, ...)
+    """
+
+    beta: float
+    gamma: float
+    alpha_x: float
+    alpha_z: float
+    stderr_x: float
+    stderr_z: float
+    window: tuple
+    history: dict = field(repr=False)
+    metadata: dict = field(repr=False)
+
+
+def plate_geometry(beta, gamma):
+    """Unit vectors of one case in the simulation frame (x = r_hat, z up).
+
+    Returns
+    -------
+    tangent : (2,) float, along the plate
+    normal : (2,) float, outward normal of the leading face
+    direction : (2,) float, unit velocity
+    r_sign : float, +1 (r_hat = +x) or -1 (r_hat = -x, only for vertical motion)
+    """
+    if not (-np.pi / 2 - 1e-12 <= gamma <= np.pi / 2 + 1e-12):
+        raise InputError(f"gamma must lie in [-pi/2, pi/2], got {gamma}")
+    if not (-np.pi / 2 - 1e-12 <= beta <= np.pi / 2 + 1e-12):
+        raise InputError(f"beta must lie in [-pi/2, pi/2], got {beta}")
+    tangent = np.array([np.cos(beta), np.sin(beta)])
+    n = np.array([-np.sin(beta), np.cos(beta)])
+    direction = np.array([np.cos(gamma), -np.sin(gamma)])
+    if abs(direction[0]) < 1e-12:
+        direction[0] = 0.0
+    lead = n if n @ direction >= 0 else -n
+    r_sign = 1.0
+    if direction[0] == 0.0 and lead[0] < -1e-12:
+        r_sign = -1.0
+    return tangent, lead, direction, r_sign
+
+
+def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cells_per_length=None,
+        speed=0.2, travel=None, preset="production", contact="rough", mu_w=0.0, ppc=2,
+        gravity=9.81, window_start=0.4, n_batches=10, threads=None, return_simulation=False):
+    """Compute alpha(beta, gamma) for a plate in plane strain.
+
+    Parameters
+    ----------
+    beta, gamma : float
+        Attack and intrusion angles (rad), in [-pi/2, pi/2].
+    material : Material
+    length : float
+        Plate length L (m).
+    depth : float
+        Depth of the plate centre below the surface at the start (m); the plate must be buried
+        (depth > half its vertical extent).
+    thickness : float or None
+        Plate thickness; default 2.5 cells (the grid needs at least 2 to keep the faces apart).
+    cells_per_length : int or None
+        L / dx; default from ``preset``.
+    speed : float
+        Plate speed (m/s): quasi-static (rho_c V^2 well under 1 % of the pressures).
+    travel : float or None
+        Distance moved, as a fraction of L; default from ``preset``.
+    preset : {"production", "quick"}
+        Defaults for resolution and travel ("quick": 8 cells per length, about 10x cheaper).
+    contact, mu_w : plate surface, "rough" (no slip) or "coulomb" with friction mu_w
+    window_start : float
+        The steady window is travel in [window_start, 1] x travel.
+    threads : int or None
+    return_simulation : bool
+        Also return the :class:`Simulation` (for snapshots and plots).
+
+    Returns
+    -------
+    RFPResult (and the Simulation if ``return_simulation``)
+    """
+    if preset not in PRESETS:
+        raise InputError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
+    p = PRESETS[preset]
+    cells_per_length = p["cells_per_length"] if cells_per_length is None else cells_per_length
+    travel = p["travel"] if travel is None else travel
+    if not (length > 0 and depth > 0 and speed > 0 and travel > 0):
+        raise InputError(f"length, depth, speed, travel must be > 0; got {length}, {depth}, {speed}, {travel}")
+    if not isinstance(material, Material):
+        raise InputError("material must be a solvers.plasticity.Material")
+    dx = length / cells_per_length
+    thickness = 2.5 * dx if thickness is None else thickness
+    if thickness < 2.0 * dx:
+        raise InputError(f"plate thickness {thickness:.3g} m is under 2 cells (dx = {dx:.3g} m): "
+                         f"the grid cannot keep its two faces apart; raise thickness or cells_per_length")
+    tangent, lead, direction, r_sign = plate_geometry(beta, gamma)
+    D = travel * length
+    hx = 0.5 * length * abs(tangent[0]) + thickness
+    hz = 0.5 * length * abs(tangent[1]) + thickness
+    if depth <= hz:
+        raise InputError(f"plate at depth {depth} m reaches the surface (half height {hz:.3g} m)")
+    if direction[1] > 0 and depth - D * direction[1] <= hz + 2 * dx:
+        raise InputError(f"plate moving up by {D * direction[1]:.3g} m would leave the bed (depth {depth} m)")
+    # bed: room for the failure zones (a passive wedge reaches the surface about
+    # 1.5 (depth + hz) ahead of a pushed wall) and for the travel
+    margin = max(2.0 * length, 1.6 * (depth + hz))
+    below = 2.0 * length + 0.5 * depth
+    down = max(0.0, -D * direction[1])
+    height = depth + hz + down + below
+    xs_travel = D * direction[0]
+    width = 2 * margin + 2 * hx + abs(xs_travel)
+    ncx = int(np.ceil(width / dx))
+    ncz = int(np.ceil(height / dx))
+    width, height = ncx * dx, ncz * dx
+    x0 = margin + hx + max(0.0, -xs_travel)
+    z0 = height - depth
+    bed = Bed(width=width, height=height, dx=dx, ppc=ppc, headroom=min(0.5, max(0.2, 0.5 * length / height + 0.1)))
+    plate = Plate(length, thickness, angle=float(np.arctan2(tangent[1], tangent[0])), part="plate")
+    intruder = Intruder(plate, position=(x0, z0), velocity=tuple(speed * direction),
+                        contact=contact, mu_w=mu_w, name="plate")
+    t0 = time.perf_counter()
+    sim = Simulation(bed, material, [intruder], gravity=gravity, threads=threads)
+    sim.settle()
+    duration = D / speed + 0.5 * intruder.ramp_time
+    sim.run(duration, record_every=10)
+    wall = time.perf_counter() - t0
+    t, f, pos = sim.force_history()
+    moved = np.hypot(pos[:, 0, 0] - x0, pos[:, 0, 1] - z0)
+    d = height - pos[:, 0, 1]
+    ax = -r_sign * f[:, 0, 0] / (length * d)
+    az = f[:, 0, 1] / (length * d)
+    sel = moved >= window_start * D
+    if sel.sum() < 2 * n_batches:
+        raise InputError(f"only {sel.sum()} force samples in the steady window; raise travel")
+    (mx, mz), (sx, sz) = batch_means(np.column_stack([ax[sel], az[sel]]), n_batches)
+    m = sim.material
+    meta = dict(length=length, depth=depth, thickness=thickness, cells_per_length=cells_per_length,
+                dx=dx, dt=sim.dt, speed=speed, travel=D, ramp_time=intruder.ramp_time,
+                contact=contact, mu_w=mu_w, ppc=ppc, bed=(width, height), n_points=len(sim.x),
+                steps=sim.step_count, wall_time=wall, threads=sim.threads,
+                material=dict(mu_c=m.mu_c, rho_c=m.rho_c, E=m.E, nu=m.nu), gravity=gravity,
+                rest_force=sim.rest_force[0].tolist(), window_start=window_start,
+                n_batches=n_batches, r_sign=r_sign)
+    res = RFPResult(beta=float(beta), gamma=float(gamma), alpha_x=float(mx), alpha_z=float(mz),
+                    stderr_x=float(sx), stderr_z=float(sz),
+                    window=(float(moved[sel][0]), float(moved[sel][-1])),
+                    history=dict(travel=moved, alpha_x=ax, alpha_z=az), metadata=meta)
+    return (res, sim) if return_simulation else res

@@ -1,0 +1,69 @@
+"""Rankine earth pressure on a smooth vertical wall: passive (wall pushed into the bed) and active
+(wall moving away), against the exact 0.5 K rho g H^2 (rft_laws.md section 6).
+
+With a smooth wall, smooth floor and smooth far wall the Rankine state is homogeneous, so the
+exact force holds at every instant once the bed is at the limit state; the bed's current width
+and mass give it including the heave: F = 0.5 K g M^2 / (rho W^2) per unit thickness.
+
+Run:  python -m solvers.plasticity.studies.rankine [cells_per_H ...]
+"""
+
+import sys
+import time
+
+import numpy as np
+
+from solvers.plasticity import GLASS_BEADS, Bed, Intruder, Plate, Polygon, Simulation
+
+
+def rankine_case(mode, H=0.1, cells=16, width_over_H=2.0, strain=0.02, speed=0.05,
+                 material=GLASS_BEADS, threads=None, gravity=9.81):
+    """Return (F_measured / F_exact, details dict) for ``mode`` in {"passive", "active"}.
+
+    The wall is a block filling x in [0, a] (a = 6 cells), over the full height; it moves by
+    ``strain`` times the bed's width at ``speed`` (ramped), the force is averaged over the last
+    half of the travel.
+    """
+    dx = H / cells
+    a = 6 * dx
+    W0 = width_over_H * H
+    bed = Bed(width=a + W0, height=H, dx=dx, headroom=0.5)
+    block = Polygon(np.array([[0.0, -0.5 * dx], [a, -0.5 * dx], [a, 1.4 * H], [0.0, 1.4 * H]]))
+    sign = 1.0 if mode == "passive" else -1.0
+    wall = Intruder(block, velocity=(sign * speed, 0.0), contact="coulomb", mu_w=0.0, name="wall")
+    sim = Simulation(bed, material, [wall], gravity=gravity, threads=threads)
+    sim.settle()
+    travel = strain * W0
+    ramp = wall.ramp_time
+    duration = travel / speed + 0.5 * ramp
+    sim.run(duration, record_every=10)
+    t, f, pos = sim.force_history(subtract_rest=False)
+    sel = t > 0.5 * duration
+    fx = -f[sel, 0, 0]  # force of the grains on the wall, into the wall (-x)
+    wall_x = pos[sel, 0, 0] + a
+    M = sim.mass.sum()
+    rho = M / np.sum(sim.vol0 * sim.J)
+    K = material.K_passive if mode == "passive" else 1.0 / material.K_passive
+    W = bed.width - wall_x
+    exact = 0.5 * K * gravity * M ** 2 / (rho * W ** 2)
+    ratio = float(np.mean(fx / exact))
+    rest = -sim.rest_force[0, 0]
+    k0_ratio = rest / (0.5 * (1 - material.mu_c) * gravity * M ** 2 / (rho * (bed.width - a) ** 2))
+    return ratio, dict(dx=dx, n_points=len(sim.x), steps=sim.step_count, k0_ratio=k0_ratio,
+                       ratio_first=float(fx[0] / exact[0]), ratio_last=float(fx[-1] / exact[-1]))
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    cells_list = [int(c) for c in argv] or [8, 16, 32]
+    print(f"{'mode':8s} {'cells/H':>7s} {'F/F_exact':>9s} {'first':>7s} {'last':>7s} {'rest/K0':>8s} {'wall s':>7s}")
+    for mode in ("passive", "active"):
+        for cells in cells_list:
+            t0 = time.perf_counter()
+            r, d = rankine_case(mode, cells=cells)
+            print(f"{mode:8s} {cells:7d} {r:9.4f} {d['ratio_first']:7.4f} {d['ratio_last']:7.4f} "
+                  f"{d['k0_ratio']:8.4f} {time.perf_counter() - t0:7.1f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
