@@ -109,6 +109,17 @@ def test_self_integral_matches_duffy_quadrature(eps):
     np.testing.assert_allclose(fast, naive_self_integral(c, tri, eps), rtol=1e-6, atol=1e-6)
 
 
+def test_self_integral_slender_triangle():
+    """Aspect ratio 20 (rim cells of graded plates): the Duffy oracle needs order ~200."""
+    tri = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.05, 0.0]])
+    c = tri.mean(axis=0)
+    fast = np.zeros((3, 3))
+    gx, gw = np.polynomial.legendre.leggauss(SELF_GAUSS_POINTS)
+    _kernels._self_element_integral(fast, c, tri[0], tri[1], tri[2], 0.0, gx, gw)
+    np.testing.assert_allclose(fast, naive_self_integral(c, tri, 0.0, order=200), rtol=1e-5,
+                               atol=1e-5)
+
+
 @pytest.mark.parametrize("surface", [None, 0.9])
 def test_assembled_matrix_matches_python_loops(surface):
     mesh = meshes.sphere(0.5, 0)   # 20 faces
@@ -185,7 +196,9 @@ def test_mirrored_motion_gives_mirrored_force():
 def test_vertical_v_has_no_lateral_force():
     wings = meshes.v_intruder(0.2, 135, 40, "vertical", n=3)
     f = solve_rigid_motion(wings, [1, 0, 0], eta=ETA).force
-    assert abs(f[1]) < 1e-8 * np.linalg.norm(f)
+    # exact by symmetry up to the self-element angular quadrature (~1e-7 on the
+    # mirror-reversed rim triangles)
+    assert abs(f[1]) < 1e-6 * np.linalg.norm(f)
 
 
 # ----------------------------------------------------------------------------- free surface

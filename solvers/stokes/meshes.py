@@ -43,7 +43,7 @@ def _graded_unit(n, grading):
     return (1.0 - grading) * u + grading * np.sin(0.5 * np.pi * u)
 
 
-def rectangle(width, height, n_width, n_height, grading=0.5):
+def rectangle(width, height, n_width, n_height, grading=1.0):
     """Open flat rectangle in the plane z = 0, centred at the origin, normal +z.
 
     Each grid cell is split into four triangles about its centre, so the mesh has the
@@ -86,7 +86,7 @@ def rectangle(width, height, n_width, n_height, grading=0.5):
     return trimesh.Trimesh(vertices, faces, process=False)
 
 
-def square_plate(side, n, grading=0.5):
+def square_plate(side, n, grading=1.0):
     """Open square plate of side ``side`` in z = 0, centred at the origin (4 n^2 faces)."""
     return rectangle(side, side, n, n, grading)
 
@@ -141,7 +141,7 @@ def _wing_directions(v_angle_deg, phi_deg):
 
 
 def v_intruder(side=0.2, v_angle_deg=135.0, phi_deg=0.0, alignment="vertical", n=6,
-               grading=0.5, center=(0.0, 0.0, 0.0)):
+               grading=1.0, center=(0.0, 0.0, 0.0)):
     """Two square plates joined along a common edge (the crease): the seed's V intruder.
 
     Geometry (motion is along +x in the seed's tests):

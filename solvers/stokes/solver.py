@@ -70,8 +70,9 @@ DEFAULT_EPS_REL = 1e-3
 DEFAULT_NEAR_FACTOR = 4.0
 #: Cap on the sub-triangle level (MAX_LEVEL^2 quadrature points per near element).
 DEFAULT_MAX_LEVEL = 16
-#: Gauss-Legendre points per edge in the self-element angular integral.
-SELF_GAUSS_POINTS = 16
+#: Gauss-Legendre points per edge in the self-element angular integral (32: 1e-6 relative
+#: accuracy for triangles of aspect ratio 20, round-off for well-shaped ones).
+SELF_GAUSS_POINTS = 32
 #: Default memory cap for the dense matrix and its LU factors, bytes.
 DEFAULT_MAX_MATRIX_BYTES = 4 * 2**30
 

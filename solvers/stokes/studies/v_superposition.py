@@ -140,9 +140,9 @@ def resolution_check(ns, phis=(0.0, 45.0, 90.0)):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, default=6, help="grid cells per plate side")
+    parser.add_argument("--n", type=int, default=12, help="grid cells per plate side")
     parser.add_argument("--step", type=float, default=15.0, help="phi step, degrees")
-    parser.add_argument("--resolution", default="4,6,8,10",
+    parser.add_argument("--resolution", default="6,8,12,16",
                         help="comma-separated n values for the resolution check ('' to skip)")
     parser.add_argument("--out", default=str(RESULTS / "v_superposition.json"))
     args = parser.parse_args(argv)
