@@ -227,9 +227,11 @@ class _FakeResult:
         self.stderr_x, self.stderr_z = 0.1, 0.2
 
 
-def _fake_rfp(beta, gamma, material, *, length, depth, thickness=None, cells_per_length=10,
-              speed=0.1, travel=0.05, gravity=9.81):
+def _fake_rfp(beta, gamma, material=None, *, length, depth, thickness=None,
+              cells_per_length=None, speed=0.2, travel=None, preset="production", gravity=9.81,
+              threads=None, return_simulation=False):
     assert material.mu_c == 0.38 and gravity == 9.5
+    assert threads == 1 and return_simulation is False  # how the job runs a case
     return _FakeResult(beta, gamma)
 
 
@@ -238,19 +240,25 @@ def test_plasticity_adapter(monkeypatch, tmp_path):
     import solvers.sweep.cases as cases
 
     monkeypatch.setattr(cases, "_rfp", lambda: _fake_rfp)
-    settings = resolve_settings(cases.plasticity_case, {"cells_per_length": 16, "E": 2e6})
+    monkeypatch.setattr(cases, "_presets", lambda: {
+        "production": {"cells_per_length": 16, "travel": 0.5},
+        "quick": {"cells_per_length": 8, "travel": 0.4}})
+    settings = resolve_settings(cases.plasticity_case, {"preset": "quick", "E": 2e6})
     assert settings == {"length": 0.0381, "depth": 0.0762, "thickness": None,
-                        "cells_per_length": 16, "speed": 0.1, "travel": 0.05,
+                        "cells_per_length": 8, "speed": 0.2, "travel": 0.4, "preset": "quick",
                         "E": 2e6, "nu": 0.3}
     with pytest.raises(TypeError, match="does not take the setting.*'cells'"):
         resolve_settings(cases.plasticity_case, {"cells": 16})
+    with pytest.raises(TypeError, match="threads: not a table setting"):
+        resolve_settings(cases.plasticity_case, {"threads": 4})
     out = tmp_path / "p.h5"
     report = generate(out, mu_c=0.38, rho_c=1638.0, g=9.5, beta_step=90, gamma_step=90,
-                      settings={"cells_per_length": 16}, workers=1, processes=False,
+                      settings={"cells_per_length": 12}, workers=1, processes=False,
                       progress=False)
     assert report.complete
     t = read_table(out)
     assert t.attrs["case_function"] == "solvers.sweep.cases:plasticity_case"
+    assert t.settings["cells_per_length"] == 12 and t.settings["travel"] == 0.5
     assert t.alpha[2, 0].tolist() == [10.0 * math.pi / 2, -20.0 * math.pi / 2]
     assert t.stderr[2, 0].tolist() == [0.1, 0.2]
 

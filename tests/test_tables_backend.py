@@ -11,7 +11,7 @@ import pytest
 from _table_helpers import MEDIUM, ZETA, alpha_reference, leading_elements, li_table
 from rft.backends.li2013 import Li2013, rfp as li_rfp
 from rft.backends.table import TableBackend, bicubic_coefficients
-from rft.tables.schema import FAILED, TableError, angle_grid, create_table, write_table, TableWriter
+from rft.tables.schema import TableError, TableWriter, angle_grid, create_table, write_table
 
 
 @pytest.fixture(scope="module")

@@ -396,7 +396,8 @@ class TableBackend(Backend):
         kernel = _rfp_cubic if self._method == "cubic" else _rfp_linear
         kernel(np.ascontiguousarray(b).ravel(), np.ascontiguousarray(g).ravel(),
                     *self._args(), out)
-        return out[:, 0].reshape(b.shape), out[:, 1].reshape(b.shape)
+        # [()] turns 0-d results into scalars, like numpy ufuncs do
+        return out[:, 0].reshape(b.shape)[()], out[:, 1].reshape(b.shape)[()]
 
     def params(self):
         where = {"name": self._table_name} if self._table_name else {"path": str(self._path)}

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import sys
 from collections.abc import Mapping
 
 __all__ = ["plasticity_case", "resolve_settings", "normalise_result", "qualified_name",
@@ -29,6 +30,9 @@ _ANGLE_KEYS = ("beta", "gamma")
 
 # Settings of the plasticity adapter that go to Material rather than to rfp().
 _MATERIAL_KEYS = ("E", "nu")
+# rfp() keywords that are not table settings: how a case runs, not what it computes. A case
+# runs on one thread (a Dask worker thread each) and only its numbers are wanted.
+_EXECUTION = {"threads": 1, "return_simulation": False}
 
 # Defaults of the required rfp() settings: Li 2013's small plate (3.81 cm long, 2.54 cm wide)
 # at 7.62 cm depth (figures as recalled from Li 2013, not checked against the paper).
@@ -143,6 +147,13 @@ def _rfp():
     return rfp
 
 
+def _presets():
+    """rfp()'s presets (name -> defaults of settings left None), {} if it has none."""
+    module = sys.modules.get(getattr(_rfp(), "__module__", ""), None)
+    presets = getattr(module, "PRESETS", None)
+    return presets if isinstance(presets, Mapping) else {}
+
+
 def plasticity_case(beta, gamma, *, mu_c, rho_c, g, **settings):
     """One case by the plasticity solver, :func:`solvers.plasticity.rfp`.
 
@@ -171,6 +182,7 @@ def plasticity_case(beta, gamma, *, mu_c, rho_c, g, **settings):
         settings["gravity"] = g
     elif "g" in params:
         settings["g"] = g
+    settings.update({k: v for k, v in _EXECUTION.items() if k in params})
     return rfp(beta, gamma, material, **settings)
 
 
@@ -178,11 +190,20 @@ def _plasticity_settings(settings):
     """The adapter's settings with rfp's and Material's defaults filled in."""
     from solvers.plasticity import Material
 
+    execution = sorted(set(settings) & set(_EXECUTION))
+    if execution:
+        raise TypeError(f"{', '.join(execution)}: not a table setting (the job runs each case "
+                        f"with {', '.join(f'{k}={_EXECUTION[k]}' for k in execution)})")
     settings = {**PLASTICITY_DEFAULTS, **settings}
     material = {k: settings.pop(k) for k in _MATERIAL_KEYS if k in settings}
     rfp_params, var_keyword = _keyword_parameters(
-        _rfp(), _ANGLE_KEYS + ("material", "gravity", "g"))
+        _rfp(), _ANGLE_KEYS + ("material", "gravity", "g") + tuple(_EXECUTION))
     out = _fill(rfp_params, var_keyword, settings, "solvers.plasticity.rfp")
+    # Settings that a preset fills when left None are recorded with the preset's numbers, so
+    # that a change of the preset is caught when a job resumes.
+    for key, value in _presets().get(out.get("preset"), {}).items():
+        if out.get(key) is None:
+            out[key] = _jsonable(value)
     material_params, _ = _keyword_parameters(Material, ("mu_c", "rho_c"))
     out.update(_fill(material_params, False, material, "solvers.plasticity.Material"))
     return out
