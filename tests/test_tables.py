@@ -66,6 +66,7 @@ def test_writer_records_done_and_failed_cases(tmp_path):
     path = tmp_path / "t.h5"
     beta, gamma = angle_grid(45, 45)
     create_table(path, beta, gamma, medium=MEDIUM, settings={"a": 1})
+    assert [p.name for p in tmp_path.iterdir()] == ["t.h5"]  # no temporary file left
     with TableWriter(path) as w:
         w.done(0, 1, alpha=(1.0, 2.0), stderr=(0.1, 0.2), wall_time=3.0)
         w.failed(2, 2, error="RuntimeError: diverged", wall_time=0.5)

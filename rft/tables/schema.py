@@ -26,8 +26,9 @@ engine="h5netcdf")`` opens the file with named coordinates.
 Crash safety: every dataset is contiguous, fixed-size and written in full when the file is
 created, so recording a finished case (:class:`TableWriter`) only overwrites raw bytes in place
 and never touches HDF5 metadata; the case's status byte is written last, then the file is
-flushed. A job killed at any moment (kill -9) leaves a readable file in which every case marked
-done is complete. Error messages are fixed-length strings for the same reason (a variable-length
+flushed and synced to disk. A new file is written under a temporary name and renamed when
+complete. A job killed at any moment (kill -9) therefore leaves either no file or a readable one
+in which every case marked done is complete. Error messages are fixed-length strings for the same reason (a variable-length
 string would write to the HDF5 heap, which is metadata).
 """
 
@@ -36,6 +37,7 @@ from __future__ import annotations
 import datetime
 import json
 import math
+import os
 import subprocess
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -333,17 +335,28 @@ def create_table(path, beta, gamma, *, medium: dict, settings: dict, case_functi
     overwrite : bool
         Replace an existing file; otherwise an existing file is an error.
     """
-    import h5py
-
     beta, gamma = np.asarray(beta, dtype=float), np.asarray(gamma, dtype=float)
     problems = _axis_problems("beta", beta) + _axis_problems("gamma", gamma)
     if problems:
         raise ValueError("; ".join(problems))
-    nb, ng = beta.size, gamma.size
     settings_json = _canonical(settings)
     path = Path(path)
     if path.exists() and not overwrite:
         raise FileExistsError(f"{path} exists (pass overwrite=True to replace it)")
+    # Written under a temporary name and renamed when complete: a job killed while creating
+    # the file leaves no half-made table behind.
+    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
+    try:
+        _write_new(partial, beta, gamma, medium, settings_json, settings, case_function, attrs)
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
+
+
+def _write_new(path, beta, gamma, medium, settings_json, settings, case_function, attrs):
+    import h5py
+
+    nb, ng = beta.size, gamma.size
     with h5py.File(path, "w") as f:
         scales = []
         for name, axis, text in (("beta", beta, "plate angle (attack angle)"),
@@ -470,7 +483,7 @@ class TableWriter:
         self._file.attrs["modified"] = _now()
         for key, value in attrs.items():
             self._file.attrs[key] = value
-        self._file.flush()
+        self._sync()
 
     def _record(self, i, j, alpha, stderr, status, error, wall_time):
         # Status last: a kill between these writes leaves the case pending, never half done.
@@ -480,7 +493,15 @@ class TableWriter:
         self._wall[i, j] = wall_time
         self._attempts[i, j] = int(self._attempts[i, j]) + 1
         self._status[i, j] = status
+        self._sync()
+
+    def _sync(self):
+        """Flush HDF5's buffers to the OS (enough for kill -9), then to the disk (power loss)."""
         self._file.flush()
+        try:
+            os.fsync(self._file.id.get_vfd_handle())
+        except (OSError, TypeError, ValueError):
+            pass  # a driver without a plain file descriptor: the flush still happened
 
     def done(self, i: int, j: int, *, alpha, stderr=(math.nan, math.nan),
              wall_time: float = math.nan) -> None:

@@ -166,6 +166,16 @@ def _coarse_first(ij):
     return (-min(level(i), level(j)), i, j)
 
 
+def _require_extra():
+    """Raise an ImportError naming the ``cluster`` extra if dask or tqdm is missing."""
+    try:
+        import dask.distributed  # noqa: F401
+        import tqdm  # noqa: F401
+    except ImportError as err:
+        raise ImportError(f"table generation needs dask[distributed] and tqdm ({err}): "
+                          f"pip install 'granular-rft[cluster]'") from None
+
+
 def _start_client(client, scheduler, workers, processes):
     """(client, things to close): the given client, one on a scheduler, or a LocalCluster."""
     import dask
@@ -284,6 +294,7 @@ def _record(writer, rec):
 def _run(writer, todo, beta, gamma, medium, settings, case_function, starter, how, quiet,
          on_case):
     """Submit the cases, record each as it finishes; returns the number recorded."""
+    _require_extra()
     from dask.distributed import as_completed
     from tqdm.auto import tqdm
 
