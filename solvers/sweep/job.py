@@ -311,7 +311,7 @@ def _run(writer, todo, beta, gamma, medium, settings, case_function, starter, ho
                                    priority=-rank, key=f"rfp-case-{i}-{j}-{os.urandom(4).hex()}")
             futures[future] = (i, j)
         for future in as_completed(list(futures)):
-            i, j = futures.pop(future)  # drop our reference: the result is on disk
+            i, j = futures.pop(future)
             try:
                 rec = future.result()
             except Exception as err:  # a lost worker (KilledWorker) or a serialisation error
