@@ -63,7 +63,14 @@ def _cmd_force(args) -> int:
     import rft
 
     body = rft.Body(args.mesh, origin=args.origin)
-    backend = rft.get_backend(args.backend, **parse_params(args.param))
+    if args.backend is None:
+        from rft.demo import default_backend
+
+        if args.param:
+            raise SystemExit("rft force: -p/--param needs --backend")
+        backend = default_backend()
+    else:
+        backend = rft.get_backend(args.backend, **parse_params(args.param))
     result = rft.wrench(
         body, backend,
         position=args.position, rotation=rotation_from_args(args.rotation, args.quaternion),
@@ -113,7 +120,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     force = sub.add_parser("force", help="force and torque on a mesh in one pose")
     force.add_argument("mesh", help="mesh file (STL, OBJ, PLY, ...), body frame in metres")
-    force.add_argument("--backend", default="rft3d", help="RFP backend name (see `rft backends`)")
+    force.add_argument("--backend", default=None,
+                       help="RFP backend name (see `rft backends`); default: the demo's law "
+                            "(rft3d for the seed's glass beads)")
     force.add_argument("-p", "--param", action="append", metavar="KEY=VALUE",
                        help="backend parameter, repeatable (e.g. -p zeta=1e6)")
     force.add_argument("--position", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),
