@@ -5,7 +5,8 @@
               [--surface H] [--occlusion] [--json]
     rft backends
     rft demo [--out DIR]
-    rft mpm ...          (plasticity solver pictures; see ``rft mpm --help``)
+    rft tables ...       (RFP tables; see ``rft tables --help``, in rft.tables.cli)
+    rft mpm ...          (plasticity solver; see ``rft mpm --help``, in solvers.plasticity.cli)
 """
 
 from __future__ import annotations
@@ -106,12 +107,18 @@ def _cmd_demo(args) -> int:
     return 0
 
 
-def _cmd_mpm(argv) -> int:
+# Sub-commands with parsers of their own, in the modules that implement them: name -> module.
+DELEGATED = {"tables": "rft.tables.cli", "mpm": "solvers.plasticity.cli"}
+
+
+def _delegate(command: str, argv: list[str]) -> int:
+    from importlib import import_module
+
     try:
-        from solvers.plasticity.cli import main as mpm_main
-    except ImportError as err:  # the solver's CLI is optional to the engine
-        raise SystemExit(f"rft mpm: the plasticity solver CLI is not available ({err})")
-    return mpm_main(argv) or 0
+        module = import_module(DELEGATED[command])
+    except ImportError as err:  # a missing optional part must not break the rest of the CLI
+        raise SystemExit(f"rft {command}: not available ({err})")
+    return module.main(argv) or 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -149,14 +156,17 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="rft-demo", help="folder for the demo's outputs")
     demo.set_defaults(func=_cmd_demo)
 
-    sub.add_parser("mpm", help="plasticity solver: runs and pictures", add_help=False)
+    sub.add_parser("tables", help="RFP tables: generate, show, fit, plot (see `rft tables -h`)",
+                   add_help=False)
+    sub.add_parser("mpm", help="plasticity solver: runs and pictures (see `rft mpm -h`)",
+                   add_help=False)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv and argv[0] == "mpm":
-        return _cmd_mpm(argv[1:])
+    if argv and argv[0] in DELEGATED:
+        return _delegate(argv[0], argv[1:])
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)

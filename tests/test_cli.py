@@ -77,3 +77,11 @@ def test_examples_run(script, args, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(sys, "argv", [script, *args])
     runpy.run_path(str(EXAMPLES / script), run_name="__main__")
     assert "N" in capsys.readouterr().out
+
+
+def test_tables_subcommand_is_delegated(capsys):
+    assert main(["tables", "list"]) == 0
+    with pytest.raises(SystemExit) as exit_info:
+        main(["tables", "--help"])
+    assert exit_info.value.code == 0
+    assert "generate" in capsys.readouterr().out
