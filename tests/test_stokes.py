@@ -128,6 +128,28 @@ def test_assembled_matrix_matches_python_loops(surface):
                                atol=1e-9)
 
 
+def test_field_velocity_matches_python_loops():
+    mesh = meshes.square_plate(0.3, 2)
+    problem = StokesProblem(mesh, ETA, free_surface_z=0.2)
+    rng = np.random.default_rng(3)
+    density = rng.normal(size=(problem.n_faces, 3))
+    points = np.array([[0.05, 0.02, 0.03], [0.4, -0.1, -0.2], [0.0, 0.0, 0.2]])
+    expected = np.zeros_like(points)
+    for p, x in enumerate(points):
+        for j, tri in enumerate(problem.triangles):
+            image = tri * [1, 1, -1] + [0, 0, 2 * 0.2]
+            blocks = []
+            for t, sign in ((tri, 1.0), (image, -1.0)):
+                d = np.linalg.norm(x - t.mean(axis=0))
+                m = _kernels._subdivision_level(d, problem.sizes[j], problem.near_factor,
+                                                problem.max_level)
+                blocks.append(naive_subdivided(x, t, m, problem.eps) @ np.diag([1, 1, sign]))
+            expected[p] += (blocks[0] + blocks[1]) @ density[j]
+    expected /= 8 * np.pi * ETA
+    np.testing.assert_allclose(problem.velocity_at(points, density), expected, rtol=1e-10,
+                               atol=1e-13)
+
+
 # ----------------------------------------------------------------------------- exact drag
 def test_sphere_drag_coarse():
     """320 faces: measured -1.2 % (O(h^2): -4.8 %, -1.2 %, -0.27 % at 80/320/1280 faces)."""
