@@ -359,3 +359,12 @@ def test_image_equals_mirror_doubled_body():
     np.testing.assert_allclose(half.force[:2], 0.5 * doubled.force[:2], rtol=1e-5)
     np.testing.assert_allclose(half.force[:2], doubled.part_forces[:2].sum(axis=0)[:2],
                                rtol=1e-5)
+
+
+def test_leading_surface_classification():
+    """Apex-first V: both wings lead; pitched 90 deg one wing is behind the other."""
+    assert meshes.wings_both_leading(135, 0)
+    assert meshes.wings_both_leading(135, 180)       # opening first: still no shadowing
+    assert not meshes.wings_both_leading(135, 90)
+    assert not meshes.wings_both_leading(180, 90)    # flat pair edge-on, in tandem
+    assert meshes.wings_both_leading(180, 45)
