@@ -222,6 +222,12 @@ def test_incomplete_table_rejected_unless_allowed(incomplete_file):
                          [gamma[3], gamma[3], gamma[1]])
     assert np.isnan(ax[0]) and np.isnan(az[1])
     assert az[2] == values[1, 1, 1]
+    # ... but a force law never hands out NaN: alpha() names the missing case instead.
+    down = np.array([[0.0, 0.0, -1.0]])
+    pushed = backend.alpha(down, down)  # (beta, gamma) = (0, 90 deg): a complete cell
+    assert pushed[0, 2] == pytest.approx(values[3, 6, 1])
+    with pytest.raises(ValueError, match=r"missing .*beta = 0.0 deg, gamma = -?0.0 deg"):
+        backend.alpha(down, np.array([[1.0, 0.0, 0.0]]))  # dragged: the failed case (0, 0)
 
 
 def test_shipped_table_by_name(tmp_path, monkeypatch, li_file):

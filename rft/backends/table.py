@@ -301,7 +301,8 @@ class TableBackend(Backend):
         Interpolation between grid points; both reproduce the stored values at them.
     allow_incomplete : bool
         Accept a table with pending or failed cases. Lookups whose grid cell touches such a
-        case return NaN (linear only: a cubic spline would spread them over whole rows).
+        case raise ValueError naming the angles (linear only: a cubic spline would spread missing
+        cases over whole rows).
 
     Raises
     ------
@@ -373,7 +374,24 @@ class TableBackend(Backend):
             On wrong shapes, non-finite entries, zero velocities or non-unit normals.
         """
         kernel = _alpha_cubic if self._method == "cubic" else _alpha_linear
-        return evaluate(kernel, normals, velocities, *self._args())
+        alpha = evaluate(kernel, normals, velocities, *self._args())
+        if not self.table.complete:
+            self._refuse_missing(np.isnan(alpha).any(axis=1), normals, velocities)
+        return alpha
+
+    def _refuse_missing(self, missing, normals, velocities):
+        """An incomplete table may be loaded, but a lookup that needs a missing case is an error,
+        never a silent NaN force."""
+        if missing.any():
+            from rft.angles import element_angles
+
+            first = int(np.flatnonzero(missing)[0])
+            beta, gamma, _ = element_angles(normals[first:first + 1], velocities[first:first + 1])
+            raise ValueError(
+                f"table: {int(missing.sum())} element(s) need cases that are missing from "
+                f"{self._path} (first: beta = {np.degrees(beta[0]):.1f} deg, gamma = "
+                f"{np.degrees(gamma[0]):.1f} deg); complete the table (rft tables generate ... "
+                f"--retry-failed) or keep those elements out of its pending cells")
 
     def rfp(self, beta, gamma):
         """The resistive force plot (alpha_x, alpha_z) at angles beta, gamma (radians).
