@@ -383,8 +383,9 @@ def _g2p(x, v, C, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status):
     change ln det(I + dt C) of the step (smoothed by :func:`_smooth_scatter` /
     :func:`_smooth_gather` before it updates J).
 
-    ``status`` (n_blocks, 2) receives per block: the largest squared speed (NaN if any) and the
-    number of points that left the safe box [lo, hi] (where their stencil still fits the grid).
+    ``status`` (n_blocks, 3) receives per block: the largest finite squared speed, the number of
+    points that left the safe box [lo, hi] (where their stencil still fits the grid) and the
+    number of NaN velocities.
     """
     n = x.shape[0]
     inv_dx = 1.0 / dx
@@ -393,6 +394,7 @@ def _g2p(x, v, C, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status):
         start, end = _block_bounds(n, n_blocks, b)
         vmax2 = 0.0
         n_out = 0
+        n_nan = 0
         for p in range(start, end):
             ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
             iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
@@ -431,12 +433,15 @@ def _g2p(x, v, C, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status):
             x[p, 1] += dt * vz
             dlogJ[p] = np.log((1.0 + dt * c00) * (1.0 + dt * c11) - dt * dt * c01 * c10)
             s2 = vx * vx + vz * vz
-            if not (s2 <= vmax2):  # also catches NaN
+            if s2 != s2:
+                n_nan += 1
+            elif s2 > vmax2:
                 vmax2 = s2
             if not (lo[0] <= x[p, 0] <= hi[0] and lo[1] <= x[p, 1] <= hi[1]):
                 n_out += 1
         status[b, 0] = vmax2
         status[b, 1] = n_out
+        status[b, 2] = n_nan
 
 
 @njit(cache=True, parallel=True, fastmath=True)

@@ -232,7 +232,7 @@ class Simulation:
         self.grid_v = np.zeros((self.nx, self.nz, 2))
         self._buf_m = np.zeros((self.threads, self.nx, self.nz))
         self._buf_p = np.zeros((self.threads, self.nx, self.nz, 2))
-        self._status = np.zeros((self.threads, 2))
+        self._status = np.zeros((self.threads, 3))
         self._grid_mv = np.zeros((self.nx, self.nz, 2))
         self.dlogJ = np.zeros(len(self.x))
         self.part_force = np.zeros((len(self.part_names), 2))
@@ -405,7 +405,7 @@ class Simulation:
     def _check(self):
         vmax2 = self._status[:, 0].max()
         n_out = int(self._status[:, 1].sum())
-        if not np.isfinite(vmax2):
+        if self._status[:, 2].sum() > 0 or not np.isfinite(vmax2):
             raise SimulationError("nan", "a material point velocity became NaN/inf", self.time,
                                   self.step_count, self.parameters())
         if vmax2 > self.v_limit ** 2:
