@@ -58,6 +58,24 @@ def _bspline_weights(xi):
     return base, fx, w0, w1, w2
 
 
+@njit(cache=True, inline="always")
+def _log_near_one(y):
+    """ln(y), by its series about 1 when |y - 1| < 0.01 (error < 2e-12 relative), which is where
+    every dense point and every per-step volume ratio lives; libm otherwise."""
+    u = y - 1.0
+    if abs(u) < 0.01:
+        return u * (1.0 - u * (0.5 - u * (1.0 / 3.0 - u * (0.25 - u * (0.2 - u / 6.0)))))
+    return np.log(y)
+
+
+@njit(cache=True, inline="always")
+def _exp_small(a):
+    """exp(a), by its series when |a| < 0.01 (per-step volume changes are ~1e-5)."""
+    if abs(a) < 0.01:
+        return 1.0 + a * (1.0 + a * (0.5 + a * (1.0 / 6.0 + a * (1.0 / 24.0 + a / 120.0))))
+    return np.exp(a)
+
+
 @njit(cache=True)
 def _block_bounds(n, n_blocks, b):
     size = (n + n_blocks - 1) // n_blocks
@@ -378,10 +396,15 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
 
 
 @njit(cache=True, parallel=True)  # no fastmath: it would let LLVM assume away the NaN check
-def _g2p(x, v, C, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status):
-    """Gather velocity and APIC matrix, advect; ``dlogJ`` (n,) gets each point's raw volume
-    change ln det(I + dt C) of the step (smoothed by :func:`_smooth_scatter` /
-    :func:`_smooth_gather` before it updates J).
+def _g2p(x, v, C, mass, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status, grid_mv, buf):
+    """Gather velocity and APIC matrix, advect, and scatter each point's volume change.
+
+    ``dlogJ`` (n,) gets the raw ln det(I + dt C) of the step; ``grid_mv`` (nx, nz, 2) gets
+    (sum w m, sum w m dlogJ) at the new positions (``buf`` (n_blocks, nx, nz, 2) is scratch).
+    That is the first half of the volumetric smoothing (J-bar, finished in
+    :func:`_constitutive_update`): a point's volume change becomes the kernel-weighted average of
+    its neighbours', which removes the particle-scale volumetric null modes of MPM (checkerboard
+    pressure, spurious opening) without touching the deviatoric (plastic) flow.
 
     ``status`` (n_blocks, 3) receives per block: the largest finite squared speed, the number of
     points that left the safe box [lo, hi] (where their stencil still fits the grid) and the
@@ -395,6 +418,8 @@ def _g2p(x, v, C, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status):
         vmax2 = 0.0
         n_out = 0
         n_nan = 0
+        bb = buf[b]
+        bb[:, :, :] = 0.0
         for p in range(start, end):
             ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
             iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
@@ -431,48 +456,31 @@ def _g2p(x, v, C, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status):
             C[p, 1, 1] = c11
             x[p, 0] += dt * vx
             x[p, 1] += dt * vz
-            dlogJ[p] = np.log((1.0 + dt * c00) * (1.0 + dt * c11) - dt * dt * c01 * c10)
+            dlogJ[p] = _log_near_one((1.0 + dt * c00) * (1.0 + dt * c11) - dt * dt * c01 * c10)
             s2 = vx * vx + vz * vz
             if s2 != s2:
                 n_nan += 1
             elif s2 > vmax2:
                 vmax2 = s2
             if not (lo[0] <= x[p, 0] <= hi[0] and lo[1] <= x[p, 1] <= hi[1]):
-                n_out += 1
+                n_out += 1  # (NaN positions land here too) no scatter: it would index off-grid
+                continue
+            jx, gx_, ux0, ux1, ux2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
+            jz, gz_, uz0, uz1, uz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
+            m = mass[p]
+            mv = m * dlogJ[p]
+            for i in range(3):
+                ux = ux0 if i == 0 else (ux1 if i == 1 else ux2)
+                for j in range(3):
+                    uz = uz0 if j == 0 else (uz1 if j == 1 else uz2)
+                    w = ux * uz
+                    bb[jx + i, jz + j, 0] += w * m
+                    bb[jx + i, jz + j, 1] += w * mv
         status[b, 0] = vmax2
         status[b, 1] = n_out
         status[b, 2] = n_nan
-
-
-@njit(cache=True, parallel=True, fastmath=True)
-def _smooth_scatter(x, mass, value, origin, dx, n_blocks, grid_mv, buf):
-    """Scatter mass and mass * value to the grid: ``grid_mv`` (nx, nz, 2) = (sum w m, sum w m value).
-
-    First half of the volumetric smoothing (J-bar): a point's volume change is replaced by the
-    kernel-weighted average of its neighbours', which removes the particle-scale volumetric
-    null modes of MPM (checkerboard pressure, spurious opening) without touching the deviatoric
-    (plastic) flow. ``buf`` (n_blocks, nx, nz, 2) is scratch.
-    """
-    n = x.shape[0]
-    inv_dx = 1.0 / dx
     nx = grid_mv.shape[0]
     nz = grid_mv.shape[1]
-    for b in prange(n_blocks):
-        bb = buf[b]
-        bb[:, :, :] = 0.0
-        start, end = _block_bounds(n, n_blocks, b)
-        for p in range(start, end):
-            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
-            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
-            m = mass[p]
-            mv = m * value[p]
-            for i in range(3):
-                wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
-                for j in range(3):
-                    wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
-                    w = wx * wz
-                    bb[ix + i, iz + j, 0] += w * m
-                    bb[ix + i, iz + j, 1] += w * mv
     for i in prange(nx):
         for j in range(nz):
             s0 = 0.0
@@ -482,29 +490,6 @@ def _smooth_scatter(x, mass, value, origin, dx, n_blocks, grid_mv, buf):
                 s1 += buf[b, i, j, 1]
             grid_mv[i, j, 0] = s0
             grid_mv[i, j, 1] = s1
-
-
-@njit(cache=True, parallel=True, fastmath=True)
-def _smooth_gather(x, grid_mv, origin, dx, n_blocks, dlogJ, J):
-    """Second half of J-bar: ``J *= exp(smoothed dlogJ)``; the smoothed value is also written
-    back to ``dlogJ`` (n,)."""
-    n = x.shape[0]
-    inv_dx = 1.0 / dx
-    for b in prange(n_blocks):
-        start, end = _block_bounds(n, n_blocks, b)
-        for p in range(start, end):
-            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
-            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
-            acc = 0.0
-            for i in range(3):
-                wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
-                for j in range(3):
-                    wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
-                    gm = grid_mv[ix + i, iz + j, 0]
-                    if gm > 0.0:
-                        acc += wx * wz * grid_mv[ix + i, iz + j, 1] / gm
-            dlogJ[p] = acc
-            J[p] *= np.exp(acc)
 
 
 @njit(cache=True, inline="always")
@@ -548,7 +533,7 @@ def _constitutive_point(s, L00, L01, L10, L11, J, dt, bulk, shear, mu_c):
     dev_xx -= tr
     dev_zz -= tr
     dev_yy -= tr
-    p = -bulk * np.log(J)
+    p = -bulk * _log_near_one(J)
     tau = np.sqrt(0.5 * (dev_xx * dev_xx + dev_zz * dev_zz + dev_yy * dev_yy) + sxz * sxz)
     plastic = False
     if tau > mu_c * p:
@@ -567,12 +552,28 @@ def _constitutive_point(s, L00, L01, L10, L11, J, dt, bulk, shear, mu_c):
 
 
 @njit(cache=True, parallel=True, fastmath=True)
-def _constitutive_update(C, J, stress, dt, bulk, shear, mu_c, n_blocks):
-    """Apply :func:`_constitutive_point` to every material point (velocity gradient = C)."""
+def _constitutive_update(x, C, J, dlogJ, stress, grid_mv, origin, dx, dt, bulk, shear, mu_c,
+                         n_blocks):
+    """Finish J-bar (J *= exp(kernel average of the volume change scattered by :func:`_g2p`),
+    the smoothed value written back to ``dlogJ``), then :func:`_constitutive_point` with the
+    velocity gradient C for every material point."""
     n = J.shape[0]
+    inv_dx = 1.0 / dx
     for b in prange(n_blocks):
         start, end = _block_bounds(n, n_blocks, b)
         for p in range(start, end):
+            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
+            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
+            acc = 0.0
+            for i in range(3):
+                wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
+                for j in range(3):
+                    wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
+                    gm = grid_mv[ix + i, iz + j, 0]
+                    if gm > 0.0:
+                        acc += wx * wz * grid_mv[ix + i, iz + j, 1] / gm
+            dlogJ[p] = acc
+            J[p] *= _exp_small(acc)
             _constitutive_point(stress[p], C[p, 0, 0], C[p, 0, 1], C[p, 1, 0], C[p, 1, 1],
                                 J[p], dt, bulk, shear, mu_c)
 

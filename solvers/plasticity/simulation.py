@@ -358,18 +358,15 @@ class Simulation:
                        s["prim_radius"], s["prim_centre"], s["verts"], self.part_force)
 
     def _g2p(self):
-        K._g2p(self.x, self.v, self.C, self.dlogJ, self.grid_v, self.origin, self.bed.dx, self.dt,
-               self.threads, self.safe_lo, self.safe_hi, self._status)
-        self._check()  # before the smoothing scatter could index outside the grid
-        # J-bar: the volume change of each point is the kernel average of its neighbours'
-        K._smooth_scatter(self.x, self.mass, self.dlogJ, self.origin, self.bed.dx, self.threads,
-                          self._grid_mv, self._buf_p)
-        K._smooth_gather(self.x, self._grid_mv, self.origin, self.bed.dx, self.threads,
-                         self.dlogJ, self.J)
+        K._g2p(self.x, self.v, self.C, self.mass, self.dlogJ, self.grid_v, self.origin, self.bed.dx,
+               self.dt, self.threads, self.safe_lo, self.safe_hi, self._status, self._grid_mv,
+               self._buf_p)
+        self._check()  # before anything reads the grid at the new positions
 
     def _constitutive_update(self):
         m = self.material
-        K._constitutive_update(self.C, self.J, self.stress, self.dt, m.bulk, m.shear, m.mu_c,
+        K._constitutive_update(self.x, self.C, self.J, self.dlogJ, self.stress, self._grid_mv,
+                               self.origin, self.bed.dx, self.dt, m.bulk, m.shear, m.mu_c,
                                self.threads)
 
     def step(self):
