@@ -1,0 +1,72 @@
+"""Throughput of the plane-strain MPM step (material-point updates per second).
+
+A buried rough plate pushed down through a settled glass-bead bed: every step runs the full
+P2G, grid update with intruder coupling and walls, G2P with J-bar, and the constitutive update.
+Prints a table, then one JSON object per figure as the last lines.
+
+Run:  python benchmarks/bench_mpm.py [--points-per-side N] [--steps S] [--rfp]
+"""
+
+import argparse
+import json
+import platform
+import time
+
+import numba
+import numpy as np
+
+from solvers.plasticity import GLASS_BEADS, Bed, Intruder, Plate, Simulation
+
+
+def machine():
+    return f"{platform.processor() or platform.machine()}, {numba.config.NUMBA_NUM_THREADS} threads, {platform.system()}"
+
+
+def throughput(threads, dx=0.0025, steps=300):
+    numba.set_num_threads(threads)
+    bed = Bed(width=0.4, height=0.2, dx=dx)
+    plate = Intruder(Plate(0.05, 3 * dx), position=(0.2, 0.12), velocity=(0.0, -0.2), ramp_time=1e-3)
+    sim = Simulation(bed, GLASS_BEADS, [plate], threads=threads)
+    sim.settle(duration=20 * sim.dt)  # compiles, then the plate moves
+    sim.start_motion()
+    for _ in range(20):
+        sim.step()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.step()
+    wall = time.perf_counter() - t0
+    return len(sim.x) * steps / wall, len(sim.x)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--dx", type=float, default=0.0025)
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--rfp", action="store_true", help="also time one production rfp case")
+    a = ap.parse_args(argv)
+    figures = []
+    nmax = numba.config.NUMBA_NUM_THREADS
+    print(f"{'threads':>7s} {'points':>8s} {'M point-updates/s':>18s} {'speed-up':>8s}")
+    base = None
+    for th in sorted({1, nmax}):
+        rate, n = throughput(th, a.dx, a.steps)
+        base = rate if base is None else base
+        print(f"{th:7d} {n:8d} {rate / 1e6:18.2f} {rate / base:8.2f}")
+        figures.append({"name": "mpm_point_updates_per_s", "value": rate, "unit": "1/s",
+                        "threads": th, "machine": machine()})
+    if a.rfp:
+        from solvers.plasticity import rfp
+        numba.set_num_threads(nmax)
+        t0 = time.perf_counter()
+        r = rfp(0.0, np.pi / 2, GLASS_BEADS, length=0.05, depth=0.1)
+        wall = time.perf_counter() - t0
+        print(f"production rfp case alpha_z(0, pi/2): {r.alpha_z / 1e6:.4f} N/cm^3, {wall:.1f} s "
+              f"({r.metadata['n_points']} points, {r.metadata['steps']} steps)")
+        figures.append({"name": "rfp_production_case_wall_time", "value": wall, "unit": "s",
+                        "threads": nmax, "machine": machine()})
+    for f in figures:
+        print(json.dumps(f))
+
+
+if __name__ == "__main__":
+    main()
