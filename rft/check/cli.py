@@ -1,0 +1,207 @@
+"""``rft check``: superposition and RFT checks of composite bodies, with reports.
+
+    rft check run [--medium granular,viscous] [--shapes v135,flat,circle,diamond]
+                  [--phi-step DEG] [--directions DEG,...] [--report DIR] [--json FILE]
+                  granular: [--table FILE | --li2013-zeta Z] [--dx M] [--travel M]
+                            [--length M] [--thickness M] [--depth M] [--radius M]
+                            [--perimeter-bins N] [--threads N]
+                  viscous:  [--n CELLS] [--eta PA_S] [--viscous-depth M | --unbounded]
+                            [--alignment vertical|horizontal] [--patch-side M]
+    rft check scaling [--sizes M,...] [--dx M] [--table FILE] [--report DIR]
+
+``main(argv)`` is the entry point (``rft check`` delegates here).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+SHAPES = ("v135", "flat", "circle", "diamond")
+GROUP_NAMES = {"v135": "V 135 deg", "flat": "flat 180 deg", "circle": "circle",
+               "diamond": "diamond"}
+
+
+def _floats(text: str) -> list[float]:
+    return [float(v) for v in text.split(",") if v.strip()]
+
+
+def _names(text: str, allowed) -> list[str]:
+    names = [v.strip() for v in text.split(",") if v.strip()]
+    bad = sorted(set(names) - set(allowed))
+    if bad:
+        raise SystemExit(f"rft check: unknown {', '.join(bad)} (choose from {', '.join(allowed)})")
+    return names
+
+
+def _granular_backend(args):
+    import rft
+
+    if args.table:
+        return rft.get_backend("table", path=args.table)
+    if args.li2013_zeta:
+        return rft.get_backend("li2013", zeta=args.li2013_zeta)
+    return None
+
+
+def granular_medium(args):
+    """GranularMedium from the command-line settings."""
+    from rft.check.media import GranularMedium
+
+    return GranularMedium(dx=args.dx, travel=args.travel, backend=_granular_backend(args),
+                          perimeter_bins=args.perimeter_bins, threads=args.threads)
+
+
+def viscous_medium(args):
+    """ViscousMedium from the command-line settings."""
+    from rft.check.media import ViscousMedium
+
+    return ViscousMedium(eta=args.eta, free_surface_z=None if args.unbounded else 0.0,
+                         patch_side=args.patch_side)
+
+
+def build_cases(shape, medium, args):
+    """The checker cases of one shape in one medium (empty where the pair does not exist)."""
+    from rft.check import cases
+
+    phis = np.arange(0.0, 360.0, args.phi_step)
+    if shape in ("v135", "flat"):
+        angle = 135.0 if shape == "v135" else 180.0
+        if medium == "granular":
+            return cases.plane_v_sweep(angle, phis, length=args.length,
+                                       thickness=args.thickness, depth=args.depth)
+        depth = 0.0 if args.unbounded else args.viscous_depth
+        return cases.viscous_v_sweep(angle, phis, alignment=args.alignment, n=args.n,
+                                     depth=depth)
+    if medium != "granular":
+        return []  # the seed's Fig. 3 shapes are plane-strain granular tests
+    return cases.directions_sweep(shape, _floats(args.directions), depth=args.depth,
+                                  **({"radius": args.radius} if shape == "circle"
+                                     else {"half_diagonal": args.radius}))
+
+
+def _print_result(result):
+    sup = f"{100 * result.superposition_error:6.1f} %" if result.alone else "     - "
+    rft = "     -" if result.rft_error is None else f"{100 * result.rft_error:6.1f} %"
+    force = " ".join(f"{x:10.4g}" for x in result.force)
+    print(f"{result.medium:>9} {result.name:>28} {'lead' if result.all_leading else 'grey':>4} "
+          f"F = {force}  superposition {sup}  RFT {rft}", flush=True)
+
+
+def _cmd_run(args) -> int:
+    from rft.check.checker import check_sweep, summarise
+
+    media = {"granular": granular_medium, "viscous": viscous_medium}
+    sections = {}
+    for shape in _names(args.shapes, SHAPES):
+        for name in _names(args.medium, media):
+            case_list = build_cases(shape, name, args)
+            if not case_list:
+                continue
+            results = check_sweep(case_list, media[name](args), progress=_print_result)
+            sections.setdefault(GROUP_NAMES[shape], {})[name] = results
+    for group, by_medium in sections.items():
+        for name, results in by_medium.items():
+            s = summarise(results)
+            print(f"{group:>14} {name:>9}: superposition {_fmt(s['superposition_error'])} "
+                  f"(leading {_fmt(s['superposition_error_all_leading'])}), "
+                  f"RFT {_fmt(s['rft_error'])} (leading {_fmt(s['rft_error_all_leading'])})")
+    if args.report:
+        from rft.check.report import write_report
+
+        paths = write_report(sections, args.report, notes=_settings_note(args))
+        print(f"wrote {paths['markdown']}, {paths['json']} and {len(paths['plots'])} plots")
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump({g: {m: [r.as_dict() for r in rs] for m, rs in by.items()}
+                       for g, by in sections.items()}, handle)
+    return 0
+
+
+def _fmt(value):
+    return "-" if value is None else f"{100 * value:.1f} %"
+
+
+def _settings_note(args) -> str:
+    settings = ", ".join(f"{k}={v}" for k, v in sorted(vars(args).items())
+                         if k not in ("func", "command", "report", "json"))
+    return f"Settings: {settings}."
+
+
+def _cmd_scaling(args) -> int:
+    from rft.check.scaling import garden_hoe_scaling
+
+    scaling = garden_hoe_scaling(_floats(args.sizes), dx=args.dx, backend=_granular_backend(args),
+                                 threads=args.threads)
+    for medium, s in scaling.items():
+        print(f"{medium:>22}: L = {s['sizes_m']} m, F = {np.round(s['force'], 5).tolist()} "
+              f"{s['unit']}, exponent {s['exponent']:.3f} (expected {s['expected']})")
+    if args.report:
+        from rft.check.report import write_report
+
+        paths = write_report({}, args.report, title="Garden-hoe scaling",
+                             notes=_settings_note(args), extra={"scaling": scaling})
+        print(f"wrote {paths['markdown']}, {paths['json']} and {len(paths['plots'])} plots")
+    return 0
+
+
+def _add_granular(parser):
+    g = parser.add_argument_group("granular (plane-strain MPM)")
+    g.add_argument("--table", help="RFP table (HDF5) for the RFT prediction")
+    g.add_argument("--li2013-zeta", type=float, default=None,
+                   help="use the li2013 fit with this scale (N/m^3) instead of a table")
+    g.add_argument("--dx", type=float, default=0.005, help="grid spacing (m)")
+    g.add_argument("--travel", type=float, default=0.02, help="distance moved (m)")
+    g.add_argument("--threads", type=int, default=None, help="numba threads per simulation")
+    return g
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="rft check", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="superposition and RFT errors over sweeps of the seed's cases")
+    run.add_argument("--medium", default="granular,viscous", help="granular, viscous or both")
+    run.add_argument("--shapes", default="v135,flat", help=f"comma list of {', '.join(SHAPES)}")
+    run.add_argument("--phi-step", type=float, default=45.0, help="V orientation step (deg)")
+    run.add_argument("--directions", default="-90,-45,0,45",
+                     help="motion directions of circle and diamond (deg from +x, -90 = down)")
+    run.add_argument("--report", help="folder for report.md, results.json and plots")
+    run.add_argument("--json", help="also write every case to this JSON file")
+    g = _add_granular(run)
+    g.add_argument("--length", type=float, default=0.04, help="V wing length (m)")
+    g.add_argument("--thickness", type=float, default=0.0125, help="V wing thickness (m)")
+    g.add_argument("--depth", type=float, default=0.1, help="body depth (m)")
+    g.add_argument("--radius", type=float, default=0.02,
+                   help="circle radius / diamond half-diagonal (m)")
+    g.add_argument("--perimeter-bins", type=int, default=0,
+                   help="bins of the simulated perimeter traction (0: none)")
+    v = run.add_argument_group("viscous (Stokes BEM)")
+    v.add_argument("--n", type=int, default=6, help="cells per plate side")
+    v.add_argument("--eta", type=float, default=15.0, help="viscosity (Pa s); speed is 1 m/s")
+    v.add_argument("--viscous-depth", type=float, default=0.6, help="centroid depth (m)")
+    v.add_argument("--unbounded", action="store_true", help="no free surface")
+    v.add_argument("--alignment", default="vertical", choices=("vertical", "horizontal"))
+    v.add_argument("--patch-side", type=float, default=None,
+                   help="viscous-RFT patch side (m), default 0.01")
+    run.set_defaults(func=_cmd_run)
+
+    scaling = sub.add_parser("scaling", help="garden hoe: granular ~ L^2 per width, viscous ~ L")
+    scaling.add_argument("--sizes", default="0.02,0.03,0.04", help="plate sizes L (m)")
+    scaling.add_argument("--report", help="folder for the report")
+    _add_granular(scaling)
+    scaling.set_defaults(func=_cmd_scaling)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``rft check`` with ``argv`` (default ``sys.argv[1:]``)."""
+    args = build_parser().parse_args(list(sys.argv[1:] if argv is None else argv))
+    return args.func(args) or 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,256 @@
+"""Media the checker runs in: a direct solver plus its RFT prediction.
+
+A medium is any object with
+
+* ``name`` (str) and ``dimension`` (2: plane strain, forces per metre; 3: forces in N);
+* ``simulate(parts, motion, reference=None) -> SimulatedForces``: the direct simulation of the
+  parts moving together as one rigid body (one part: that part alone). ``reference`` is the
+  whole body's result when the parts are run alone, so that a medium can keep its numerics
+  identical (the Stokes regularisation length);
+* ``rft_prediction(parts, motion) -> RFTPrediction`` (or None when it has no RFT law).
+
+:class:`GranularMedium` (plane-strain MPM, :mod:`solvers.plasticity`) and
+:class:`ViscousMedium` (:mod:`solvers.stokes`) implement it; a 3D plasticity solver plugs in
+as one more class with the same three members, taking ``trimesh`` parts like the viscous one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from rft.check.types import Motion, Part, RFTPrediction, SimulatedForces
+
+__all__ = ["Medium", "GranularMedium", "ViscousMedium"]
+
+
+class Medium(Protocol):
+    """What the checker needs of a medium (see the module docstring)."""
+
+    name: str
+    dimension: int
+
+    def simulate(self, parts: Sequence[Part], motion: Motion,
+                 reference: SimulatedForces | None = None) -> SimulatedForces: ...
+
+    def rft_prediction(self, parts: Sequence[Part], motion: Motion) -> RFTPrediction | None: ...
+
+
+# --------------------------------------------------------------------------- granular
+
+@dataclass
+class GranularMedium:
+    """Plane-strain frictional plasticity (MPM) and plane-strain RFT from a table.
+
+    Parameters
+    ----------
+    material : solvers.plasticity.Material, optional
+        Default the seed's glass beads.
+    dx : float
+        Grid spacing (m). Use the table's (its plate length / cells per length) so that
+        simulation and RFT see the same resolution.
+    travel : float
+        Distance the body moves (m); forces are averaged over the last ``1 - window_start``
+        of it.
+    speed : float
+        Magnitude of the body's velocity is taken from the motion; this only checks it is
+        quasi-static (kept for the record).
+    margin : float
+        Grains around the body on every side, as a multiple of its extent (room for the
+        failure zones).
+    table : str or path-like, optional
+        RFP table for the RFT prediction (``rft.get_backend("table", path=table)``).
+    backend : rft.Backend, optional
+        Or any backend directly.
+    perimeter_bins : int
+        Bins of the perimeter traction derived from the grid (0: none).
+    threads : int, optional
+        Numba threads of each simulation.
+    """
+
+    material: object = None
+    dx: float = 0.005
+    travel: float = 0.02
+    window_start: float = 0.4
+    margin: float = 1.5
+    ppc: int = 2
+    table: object = None
+    backend: object = None
+    perimeter_bins: int = 0
+    threads: int | None = None
+    record_every: int = 10
+    name: str = "granular"
+    dimension: int = 2
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.material is None:
+            from solvers.plasticity import GLASS_BEADS
+
+            self.material = GLASS_BEADS
+        if self.backend is None and self.table is not None:
+            import rft
+
+            self.backend = rft.get_backend("table", path=str(self.table))
+
+    # ---- geometry of the bed
+    def _bed_and_origin(self, shapes, motion):
+        """Bed around the body and the check-world -> bed-frame shift (bed z = height + z)."""
+        from solvers.plasticity import Bed
+
+        radius = max(float(np.max(np.abs(np.concatenate(
+            [_primitive_points(p) for s in shapes for p in s.primitives()])))), self.dx)
+        depth = -float(motion.position[1])
+        move = motion.velocity / np.linalg.norm(motion.velocity) * self.travel
+        room = self.margin * 2 * radius + 3 * self.dx
+        if depth <= 0.0:
+            raise ValueError(f"body origin at depth {depth} m is not below the surface")
+        width = 2 * room + 2 * radius + abs(move[0])
+        height = depth + radius + room + max(0.0, -move[1])
+        cells = np.ceil(np.array([width, height]) / self.dx)
+        width, height = cells * self.dx
+        x0 = room + radius + max(0.0, -move[0])
+        headroom = min(0.6, max(0.2, (2 * radius + self.travel) / height))
+        bed = Bed(width=width, height=height, dx=self.dx, ppc=self.ppc, headroom=headroom)
+        return bed, np.array([x0 - motion.position[0], height])
+
+    def simulate(self, parts, motion, reference=None):
+        """Direct MPM simulation of the parts moving together; forces in N/m (grains on parts)."""
+        from solvers.plasticity import Intruder, Simulation, Union
+
+        shapes = [_named(p) for p in parts]
+        bed, shift = self._bed_and_origin(shapes, motion)
+        body = Intruder(Union(shapes), position=tuple(motion.position + shift),
+                        angle=motion.orientation, velocity=tuple(motion.velocity),
+                        omega=motion.angular_velocity, name="body")
+        sim = Simulation(bed, self.material, [body], threads=self.threads)
+        sim.settle()
+        sensor = None
+        if self.perimeter_bins:
+            from rft.check.traction import PerimeterSensor
+
+        speed = float(np.linalg.norm(motion.velocity))
+        duration = self.travel / speed + 0.5 * body.ramp_time
+        window_t0 = self.window_start * self.travel / speed + 0.5 * body.ramp_time
+        if self.perimeter_bins:
+            from rft.check.traction import PerimeterSensor
+
+            sensor = PerimeterSensor(sim, shapes, self.perimeter_bins, window_t0)
+        sim.run(duration, record_every=self.record_every)
+        t, f, pos = sim.force_history()
+        window = (window_t0, t[-1])
+        forces, errors = [], []
+        for p in parts:
+            mean, se, _ = sim.steady_force(window, part=("body", p.name))
+            forces.append(mean)
+            errors.append(se)
+        sel = (t >= window[0]) & (t <= window[1])
+        mean_pos = pos[sel, 0].mean(axis=0) - shift
+        m = sim.material
+        meta = {"dx": self.dx, "dt": sim.dt, "travel": self.travel, "speed": speed,
+                "window_time_s": list(window), "bed": [bed.width, bed.height],
+                "n_points": len(sim.x), "steps": sim.step_count, "ppc": self.ppc,
+                "material": {"mu_c": m.mu_c, "rho_c": m.rho_c, "E": m.E, "nu": m.nu},
+                "rest_force": sim.rest_force.tolist()}
+        perimeter = None if sensor is None else sensor.result(shift)
+        return SimulatedForces(part_forces=np.array(forces), stderr=np.array(errors),
+                               position=mean_pos, perimeter=perimeter, meta=meta)
+
+    def rft_prediction(self, parts, motion):
+        """Plane-strain RFT from the table (None without one); forces in N/m."""
+        if self.backend is None:
+            return None
+        from rft.check.strip import plane_strain_rft
+
+        return plane_strain_rft([_named(p) for p in parts], motion, self.backend)
+
+
+def _primitive_points(primitive):
+    kind, _, radius, centre, vertices = primitive
+    if kind == "circle":
+        return np.concatenate([centre + radius, centre - radius])
+    return np.ravel(vertices)
+
+
+def _named(part):
+    """The part's shape with every primitive tagged with the part's name."""
+    return _Renamed(part.geometry, part.name)
+
+
+@dataclass
+class _Renamed:
+    """A shape whose primitives all carry one part name (so the solver reports it as a part)."""
+
+    shape: object
+    part: str
+
+    def primitives(self):
+        return [(kind, self.part, r, c, v) for kind, _, r, c, v in self.shape.primitives()]
+
+    def min_feature(self):
+        return self.shape.min_feature()
+
+
+# --------------------------------------------------------------------------- viscous
+
+@dataclass
+class ViscousMedium:
+    """Stokes fluid (regularised-Stokeslet BEM) and viscous RFT (local drag per area).
+
+    Parameters
+    ----------
+    eta : float
+        Viscosity (Pa s).
+    free_surface_z : float or None
+        Flat free-slip surface (None: unbounded fluid).
+    options : dict
+        Passed to ``solvers.stokes.StokesProblem``.
+    patch_side : float, optional
+        Side (m) of the patch the viscous-RFT coefficients are measured on; default the
+        garden-hoe study's 1 cm (:func:`rft.check.viscous.patch_drag_coefficients`).
+    """
+
+    eta: float = 15.0
+    free_surface_z: float | None = None
+    options: dict = field(default_factory=dict)
+    patch_side: float | None = None
+    name: str = "viscous"
+    dimension: int = 3
+
+    def _world(self, parts, motion):
+        meshes = []
+        for p in parts:
+            mesh = p.geometry.copy()
+            mesh.vertices = motion.position + mesh.vertices @ np.asarray(motion.orientation).T
+            meshes.append(mesh)
+        return meshes
+
+    def simulate(self, parts, motion, reference=None):
+        """Stokes forces (N) on each part while they move together."""
+        from solvers.stokes import StokesProblem
+
+        options = dict(self.options)
+        if reference is not None and "eps" in reference.meta:
+            # as solvers.stokes.superposition_test: the parts alone keep the whole's
+            # regularisation length, so only which faces are present differs
+            options["eps"] = reference.meta["eps"]
+        problem = StokesProblem(self._world(parts, motion), self.eta,
+                                free_surface_z=self.free_surface_z, **options)
+        result = problem.solve(motion.velocity, motion.angular_velocity, motion.position)
+        return SimulatedForces(part_forces=np.asarray(result.part_forces),
+                               stderr=np.zeros_like(result.part_forces),
+                               position=motion.position.copy(),
+                               meta={"eps": problem.eps, "faces": problem.n_faces,
+                                     "eta": self.eta, "free_surface_z": self.free_surface_z})
+
+    def rft_prediction(self, parts, motion):
+        """Viscous RFT with patch coefficients (:mod:`rft.check.viscous`)."""
+        from rft.check.viscous import ViscousDragBackend, patch_drag_coefficients, viscous_rft
+
+        c = patch_drag_coefficients(self.eta, self.patch_side)
+        prediction = viscous_rft([p.geometry for p in parts], motion,
+                                 ViscousDragBackend(c["normal"], c["tangential"]))
+        prediction.meta["coefficients"] = c
+        return prediction

@@ -1,0 +1,261 @@
+"""Reports of checker runs: a markdown summary, a JSON file with every number, and plots.
+
+``write_report(sections, out)`` with ``sections = {group: {medium: [CaseResult, ...]}}``
+(e.g. ``{"V 135 deg": {"granular": [...], "viscous": [...]}}``) writes
+
+* ``OUT/report.md``: the seed-style table (case, granular error, viscous error; all cases and
+  leading-only), per-case tables, and the plots;
+* ``OUT/results.json``: summaries and every case (:meth:`CaseResult.as_dict`);
+* ``OUT/forces_<group>_<medium>.png``: forces against orientation, direct (solid) against the
+  parts superposed (dashed) and RFT (dotted), grey where a part is not on the leading surface
+  (as the seed's Fig. 4);
+* ``OUT/perimeter_<case>.png``: traction along the perimeter, RFT per element (red) and the
+  simulation (blue, where the medium gives it), resultants at the centre (as the seed's Fig. 3).
+"""
+
+from __future__ import annotations
+
+import json
+import pathlib
+import re
+
+import numpy as np
+
+from rft.check.checker import summarise
+from rft.check.types import _jsonable
+
+__all__ = ["write_report", "SEED_ERRORS"]
+
+# The seed's mean errors (3D, superposition of the two plates against the whole), for the table.
+SEED_ERRORS = {"V 135 deg": {"granular": 0.073, "granular_leading": 0.039, "viscous": 0.36},
+               "flat 180 deg": {"granular": 0.065, "viscous": 0.42}}
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_").lower()
+
+
+def _pct(value) -> str:
+    return "" if value is None else f"{100 * value:.1f} %"
+
+
+def write_report(sections, out, *, title="RFT superposition check", notes="", extra=None,
+                 plots=True) -> dict:
+    """Write the markdown, JSON and plots of a set of checked sweeps.
+
+    Parameters
+    ----------
+    sections : dict
+        ``{group: {medium: list of CaseResult}}``.
+    out : str or path-like
+        Folder (created).
+    title : str
+    notes : str
+        Markdown paragraph(s) put under the title (settings, caveats).
+    extra : dict, optional
+        More JSON-ready numbers (e.g. the garden-hoe scaling) stored under ``"extra"``; a
+        ``"scaling"`` entry is also tabulated and plotted.
+    plots : bool
+
+    Returns
+    -------
+    dict
+        Paths written: ``markdown``, ``json``, ``plots`` (list).
+    """
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    summaries = {g: {m: summarise(rs) for m, rs in media.items()} for g, media in sections.items()}
+    pictures = []
+    if plots:
+        pictures = _plots(sections, out, extra)
+    document = {"title": title, "summaries": summaries,
+                "sections": {g: {m: [r.as_dict() for r in rs] for m, rs in media.items()}
+                             for g, media in sections.items()},
+                "seed_errors": SEED_ERRORS, "extra": _jsonable(extra or {})}
+    json_path = out / "results.json"
+    json_path.write_text(json.dumps(document, indent=1, allow_nan=True))
+    md_path = out / "report.md"
+    md_path.write_text(_markdown(title, notes, sections, summaries, pictures, extra))
+    return {"markdown": str(md_path), "json": str(json_path), "plots": [str(p) for p in pictures]}
+
+
+# --------------------------------------------------------------------------- markdown
+
+def _markdown(title, notes, sections, summaries, pictures, extra) -> str:
+    lines = [f"# {title}", ""]
+    if notes:
+        lines += [notes.strip(), ""]
+    lines += ["## Errors, mean over each sweep", "",
+              "Superposition: |F - F_parts| / |F| (F_parts: each part alone, same pose and motion). "
+              "RFT: |F - F_RFT| / |F|. \"leading\": cases where every part is on the leading "
+              "surface (the seed's non-grey orientations).", "",
+              "| case | granular superposition (all / leading) | granular RFT (all / leading) "
+              "| viscous superposition (all / leading) | viscous RFT (all / leading) | seed |",
+              "|---|---|---|---|---|---|"]
+    for group, media in summaries.items():
+        cells = []
+        for medium in ("granular", "viscous"):
+            s = media.get(medium)
+            if s is None:
+                cells += ["", ""]
+                continue
+            cells.append(f"{_pct(s['superposition_error'])} / "
+                         f"{_pct(s['superposition_error_all_leading'])} (n={s['cases']})")
+            cells.append(f"{_pct(s['rft_error'])} / {_pct(s['rft_error_all_leading'])}")
+        seed = SEED_ERRORS.get(group, {})
+        seed_text = ", ".join(f"{k} {_pct(v)}" for k, v in seed.items())
+        lines.append(f"| {group} | " + " | ".join(cells) + f" | {seed_text} |")
+    lines.append("")
+    for group, media in sections.items():
+        for medium, results in media.items():
+            lines += _case_table(group, medium, results)
+    if extra and "scaling" in extra:
+        lines += _scaling_table(extra["scaling"])
+    if pictures:
+        lines += ["## Plots", ""]
+        lines += [f"![{p.stem}]({p.name})" for p in pictures]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _case_table(group, medium, results):
+    lines = [f"### {group}, {medium}", "",
+             "| case | leading | F | F_parts | F_RFT | superposition | RFT |",
+             "|---|---|---|---|---|---|---|"]
+    for r in results:
+        vec = lambda f: "(" + ", ".join(f"{x:.4g}" for x in f) + ")"  # noqa: E731
+        rft_force = "" if r.rft is None else vec(r.rft.force)
+        sup = _pct(r.superposition_error) if r.alone else ""
+        lines.append(f"| {r.name} | {'yes' if r.all_leading else 'no'} | {vec(r.force)} | "
+                     f"{vec(r.force_parts) if r.alone else ''} | {rft_force} | {sup} | "
+                     f"{_pct(r.rft_error)} |")
+    unit = "N/m (per metre of thickness)" if results and results[0].motion.dimension == 2 else "N"
+    return lines + ["", f"Forces in {unit}.", ""]
+
+
+def _scaling_table(scaling):
+    lines = ["## Garden-hoe scaling: force against plate size L", "",
+             "| medium | L (m) | force | fitted exponent | expected |", "|---|---|---|---|---|"]
+    for medium, s in scaling.items():
+        sizes = ", ".join(f"{x:g}" for x in s["sizes_m"])
+        forces = ", ".join(f"{x:.4g}" for x in s["force"])
+        lines.append(f"| {medium} | {sizes} | {forces} ({s['unit']}) | {s['exponent']:.3f} | "
+                     f"{s['expected']} |")
+    return lines + [""]
+
+
+# --------------------------------------------------------------------------- plots
+
+def _plots(sections, out, extra):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    pictures = []
+    for group, media in sections.items():
+        for medium, results in media.items():
+            if results and all("phi_deg" in r.parameters for r in results) and len(results) > 1:
+                pictures.append(_orientation_plot(group, medium, results, out))
+            for r in results:
+                if r.motion.dimension == 2 and r.rft is not None and \
+                        r.parameters.get("shape") in ("circle", "diamond"):
+                    pictures.append(_perimeter_plot(r, out))
+    if extra and "scaling" in extra:
+        pictures.append(_scaling_plot(extra["scaling"], out))
+    return pictures
+
+
+def _orientation_plot(group, medium, results, out):
+    import matplotlib.pyplot as plt
+
+    order = np.argsort([r.parameters["phi_deg"] for r in results])
+    results = [results[i] for i in order]
+    phi = np.array([r.parameters["phi_deg"] for r in results])
+    force = np.array([r.force for r in results])
+    parts = np.array([r.force_parts if r.alone else np.full_like(r.force, np.nan)
+                      for r in results])
+    rft = np.array([r.rft.force if r.rft is not None else np.full_like(r.force, np.nan)
+                    for r in results])
+    names = ["x", "z"] if force.shape[1] == 2 else ["x", "y", "z"]
+    colours = {"x": "k", "y": "tab:blue", "z": "tab:red"}
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    step = np.median(np.diff(phi)) if len(phi) > 1 else 15.0
+    for p, r in zip(phi, results):
+        if not r.all_leading:
+            ax.axvspan(p - step / 2, p + step / 2, color="0.88", lw=0)
+    for k, name in enumerate(names):
+        c = colours[name]
+        ax.plot(phi, force[:, k], "-o", color=c, ms=4, label=f"F{name} direct")
+        ax.plot(phi, parts[:, k], "--", color=c, label=f"F{name} parts superposed")
+        if np.isfinite(rft[:, k]).any() and medium == "granular":
+            ax.plot(phi, rft[:, k], ":", color=c, label=f"F{name} RFT")
+    unit = "N/m" if force.shape[1] == 2 else "N"
+    ax.set_xlabel("orientation phi (deg)")
+    ax.set_ylabel(f"force ({unit})")
+    ax.set_title(f"{group}, {medium}: direct (solid) vs superposed (dashed)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    path = out / f"forces_{_slug(group)}_{medium}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _perimeter_plot(result, out):
+    import matplotlib.pyplot as plt
+
+    e = result.rft.elements
+    point, traction = np.asarray(e["point"]), np.asarray(e["traction"])
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    ax.plot(*np.vstack([point, point[:1]]).T, color="0.5", lw=1)
+    scale = 0.25 * np.ptp(point, axis=0).max() / max(np.abs(traction).max(), 1e-30)
+    lead = np.asarray(e["leading"])
+    ax.quiver(*point[lead].T, *(traction[lead] * scale).T, color="tab:red", angles="xy",
+              scale_units="xy", scale=1, width=0.004, label="RFT per element")
+    per = result.whole.perimeter
+    if per is not None:
+        ax.quiver(*np.asarray(per["point"]).T, *(np.asarray(per["traction"]) * scale).T,
+                  color="tab:blue", angles="xy", scale_units="xy", scale=1, width=0.004,
+                  alpha=0.7, label="simulation (grid momentum exchange)")
+    centre = result.whole.position
+    size = 0.5 * np.ptp(point, axis=0).max()
+    ref = max(np.linalg.norm(result.force), 1e-30)
+    for f, c, lab in ((result.force, "tab:blue", "resultant, simulation"),
+                      (result.rft.force, "tab:red", "resultant, RFT")):
+        ax.annotate("", centre + np.asarray(f) / ref * size, centre,
+                    arrowprops=dict(arrowstyle="-|>", color=c, lw=2))
+        ax.plot([], [], color=c, lw=2, label=lab)
+    v = result.motion.velocity / np.linalg.norm(result.motion.velocity)
+    ax.annotate("v", centre + 1.6 * size * v, centre + 1.2 * size * v,
+                arrowprops=dict(arrowstyle="->", color="k"))
+    ax.set_aspect("equal")
+    ax.set_title(f"{result.name}: traction on the perimeter\n"
+                 f"|F - F_RFT|/|F| = {_pct(result.rft_error)}", fontsize=10)
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    lim = 2.0 * size
+    ax.set_xlim(centre[0] - lim, centre[0] + lim)
+    ax.set_ylim(centre[1] - lim, centre[1] + lim)
+    fig.tight_layout()
+    path = out / f"perimeter_{_slug(result.name)}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _scaling_plot(scaling, out):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for medium, s in scaling.items():
+        sizes, force = np.asarray(s["sizes_m"]), np.asarray(s["force"])
+        ax.loglog(sizes, force / force[-1], "o-", label=f"{medium}: exponent {s['exponent']:.2f}")
+    ax.set_xlabel("plate size L (m)")
+    ax.set_ylabel("force / force at largest L")
+    ax.set_title("garden hoe: granular ~ L^2, viscous ~ L (per width)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "scaling.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

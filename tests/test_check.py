@@ -1,0 +1,232 @@
+"""Checker (rft.check): API, plane-strain RFT through the 3D engine, viscous path, reports.
+
+Small, fast cases; the MPM ones use a tiny grid.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import rft
+from rft.check import cases
+from rft.check.checker import Case, check_case, summarise
+from rft.check.media import GranularMedium, ViscousMedium
+from rft.check.strip import outline_segments, plane_strain_rft, strip_mesh
+from rft.check.types import Motion, Part
+
+ZETA = 4.36e5  # N/m^3, the li2013 scale of solvers.sweep.synthetic.default_zeta for glass beads
+
+
+@pytest.fixture(scope="module")
+def li2013():
+    return rft.get_backend("li2013", zeta=ZETA)
+
+
+@pytest.fixture(scope="module")
+def li2013_table(tmp_path_factory):
+    """A 15-degree table from the li2013 stand-in case function (no MPM), and its zeta."""
+    pytest.importorskip("dask.distributed")
+    from solvers.sweep import generate
+    from solvers.sweep.synthetic import li2013_case
+
+    path = tmp_path_factory.mktemp("tables") / "li2013.h5"
+    generate(path, mu_c=0.38, rho_c=1638.0, g=9.81, beta_step=15, gamma_step=15,
+             settings={"zeta": ZETA}, case_function=li2013_case, workers=1, processes=False,
+             progress=False)
+    return rft.get_backend("table", path=str(path))
+
+
+# --------------------------------------------------------------------------- plane-strain RFT
+
+def test_strip_normals_are_in_plane_and_outward():
+    from solvers.plasticity import Circle
+
+    start, end, _ = outline_segments([Circle(0.02)])
+    mesh = strip_mesh(start, end)
+    normals = mesh.face_normals
+    assert np.allclose(normals[:, 1], 0.0)
+    centres = mesh.triangles_center[:, [0, 2]]
+    assert np.all(np.einsum("ij,ij->i", normals[:, [0, 2]], centres) > 0)
+
+
+def test_plate_force_per_width_matches_the_law(li2013):
+    """A thin horizontal plate sinking: F_z = alpha_z(0, 90) L d (plus its thin ends)."""
+    from solvers.plasticity import Plate
+    from rft.backends.li2013 import rfp
+
+    length, thickness, depth = 0.04, 1e-4, 0.1
+    p = plane_strain_rft([Plate(length, thickness)], Motion((0.0, -depth), (0.0, -0.1)), li2013)
+    alpha_z = ZETA * rfp(0.0, np.pi / 2)[1]
+    assert p.force[1] == pytest.approx(alpha_z * length * (depth + thickness / 2), rel=1e-3)
+    assert abs(p.force[0]) < 1e-6 * p.force[1]
+
+
+def test_width_does_not_matter(li2013):
+    from solvers.plasticity import Polygon
+
+    shape = [Polygon([(0.02, 0), (0, 0.02), (-0.02, 0), (0, -0.02)])]
+    motion = Motion((0.0, -0.08), (0.1, -0.05))
+    a = plane_strain_rft(shape, motion, li2013, width=1.0).force
+    b = plane_strain_rft(shape, motion, li2013, width=0.01).force
+    assert np.allclose(a, b, rtol=1e-9)
+
+
+def test_table_from_li2013_case_reproduces_li2013(li2013, li2013_table):
+    """The RFT path through a solver-format table equals li2013 directly (grid-point angles)."""
+    for case in (cases.diamond(direction_deg=-90.0), cases.diamond(direction_deg=0.0),
+                 cases.plane_v(135.0, 22.5), cases.plane_v(180.0, 90.0)):  # wings on the grid
+        a = plane_strain_rft([p.geometry for p in case.parts], case.motion, li2013_table)
+        b = plane_strain_rft([p.geometry for p in case.parts], case.motion, li2013)
+        assert np.allclose(a.force, b.force, rtol=1e-6, atol=1e-9 * np.abs(b.force).max())
+
+
+def test_circle_rft_close_to_li2013_with_table(li2013, li2013_table):
+    """Off-grid angles (a circle): linear table interpolation within a few percent."""
+    case = cases.circle(direction_deg=-45.0)
+    a = plane_strain_rft([case.parts[0].geometry], case.motion, li2013_table).force
+    b = plane_strain_rft([case.parts[0].geometry], case.motion, li2013).force
+    assert np.linalg.norm(a - b) / np.linalg.norm(b) < 0.03
+
+
+def test_shadowed_wing_is_flagged(li2013):
+    """V leading with its apex: both wings lead; turned side-on, one wing shadows the other."""
+    open_v = cases.plane_v(135.0, 0.0)
+    assert open_v.all_leading
+    p = plane_strain_rft([q.geometry for q in open_v.parts], open_v.motion, li2013)
+    assert np.all(p.shadowed_fraction < 0.05)
+    side_on = cases.plane_v(135.0, 90.0)
+    assert not side_on.all_leading
+    p = plane_strain_rft([q.geometry for q in side_on.parts], side_on.motion, li2013)
+    assert p.shadowed_fraction.max() > 0.5
+
+
+def test_v_convention_matches_stokes_meshes():
+    from solvers.stokes.meshes import v_intruder
+
+    for phi in (0.0, 30.0, 200.0):
+        wings = v_intruder(0.2, 135.0, phi, "vertical", n=2)
+        d = cases.wing_directions(135.0, phi)
+        for wing, direction in zip(wings, d):
+            xz = wing.vertices[:, [0, 2]]
+            span = xz[np.argmax(xz @ direction)] - xz[np.argmin(xz @ direction)]
+            assert np.allclose(span / np.linalg.norm(span), direction, atol=1e-9)
+
+
+# --------------------------------------------------------------------------- viscous
+
+@pytest.fixture(scope="module")
+def viscous():
+    return ViscousMedium(eta=15.0)
+
+
+def test_viscous_one_part_has_zero_superposition_error(viscous):
+    case = cases.viscous_v(135.0, 0.0, n=3)
+    single = Case("one wing", case.parts[:1], case.motion)
+    result = check_case(single, viscous)
+    assert result.superposition_error == 0.0
+
+
+def test_viscous_far_apart_parts_add(viscous):
+    """Two plates 40 sides apart: interaction ~ a/d (the Stokes engineer's decay bound)."""
+    from solvers.stokes.meshes import square_plate
+
+    side, gap = 0.05, 2.0
+    a, b = square_plate(side, 3), square_plate(side, 3)
+    a.apply_translation((-gap / 2, 0, 0))
+    b.apply_translation((gap / 2, 0, 0))
+    case = Case("far apart", [Part("a", a), Part("b", b)], Motion((0, 0, 0), (0, 0, 1.0)))
+    result = check_case(case, viscous)
+    # regularised-Stokeslet interaction of two plates ~ (3/4) (effective radius / d)
+    assert result.superposition_error < 0.03
+
+
+def test_viscous_v_superposition_as_stokes_study(viscous):
+    """The checker reproduces solvers.stokes.superposition_test for the seed's V."""
+    from solvers.stokes import superposition_test
+
+    case = cases.viscous_v(135.0, 45.0, n=3, depth=0.0)
+    mine = check_case(case, viscous)
+    ref = superposition_test([p.geometry for p in case.parts], case.motion.velocity, eta=15.0,
+                             origin=case.motion.position)
+    assert mine.superposition_error == pytest.approx(ref.error, rel=1e-9)
+    assert mine.all_leading
+
+
+def test_viscous_rft_is_exact_for_its_own_patch():
+    """A lambda-patch alone: viscous RFT with that patch's coefficients is exact (broadside)."""
+    from solvers.stokes.meshes import square_plate
+    from solvers.stokes.studies.plate_scaling import LAMBDA
+
+    plate = square_plate(LAMBDA, 4)
+    case = Case("patch", [Part("p", plate)], Motion((0, 0, 0), (0, 0, 1.0)))
+    result = check_case(case, ViscousMedium(eta=15.0))
+    assert result.rft_error < 0.01  # the study's patch has the same mesh (4 x 4 cells)
+
+
+# --------------------------------------------------------------------------- granular (MPM)
+
+@pytest.fixture(scope="module")
+def tiny_granular(li2013):
+    return GranularMedium(dx=0.005, travel=0.005, backend=li2013, margin=0.6, threads=1)
+
+
+def test_granular_one_part_has_zero_superposition_error(tiny_granular):
+    from solvers.plasticity import Circle
+
+    case = Case("disc", [Part("disc", Circle(0.006))], Motion((0.0, -0.025), (0.2, 0.0)))
+    result = check_case(case, tiny_granular)
+    assert result.superposition_error == 0.0
+    assert result.force[0] < 0  # drag opposes the motion
+    assert result.rft is not None and result.rft_error is not None
+
+
+def test_granular_far_apart_parts_add(tiny_granular):
+    """Two discs far apart in one bed: the sum of each alone equals the whole to the noise."""
+    from solvers.plasticity import Circle
+
+    parts = [Part("left", Circle(0.006, centre=(-0.05, 0.0))),
+             Part("right", Circle(0.006, centre=(0.05, 0.0)))]
+    case = Case("two discs", parts, Motion((0.0, -0.025), (0.0, -0.2)))
+    result = check_case(case, tiny_granular, rft=False)
+    noise = np.linalg.norm(result.whole.stderr.sum(axis=0)) + sum(
+        np.linalg.norm(a.stderr) for a in result.alone)
+    diff = np.linalg.norm(result.force - result.force_parts)
+    assert diff <= max(3 * noise, 0.02 * np.linalg.norm(result.force))
+
+
+# --------------------------------------------------------------------------- reports
+
+def test_report_files_parse(tmp_path, viscous, li2013):
+    from rft.check.report import write_report
+
+    results = [check_case(c, viscous) for c in cases.viscous_v_sweep(135.0, [0.0, 90.0], n=2)]
+    circle = cases.circle(direction_deg=-90.0)
+    fake = _rft_only_result(circle, li2013)
+    paths = write_report({"V 135 deg": {"viscous": results}, "circle": {"granular": [fake]}},
+                         tmp_path / "report")
+    data = json.loads((tmp_path / "report" / "results.json").read_text())
+    assert data["sections"]["V 135 deg"]["viscous"][1]["all_leading"] is False
+    assert data["summaries"]["V 135 deg"]["viscous"]["cases"] == 2
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "| V 135 deg |" in text
+    assert len(paths["plots"]) == 2
+    for p in paths["plots"]:
+        assert open(p, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def _rft_only_result(case, backend):
+    """A CaseResult whose 'simulation' is RFT itself (for report plumbing without MPM)."""
+    from rft.check.types import CaseResult, SimulatedForces
+
+    p = plane_strain_rft([q.geometry for q in case.parts], case.motion, backend)
+    sim = SimulatedForces(p.part_forces, np.zeros_like(p.part_forces), case.motion.position)
+    return CaseResult(case.name, "granular", case.motion, ["body"], sim, [sim], p, True,
+                      case.parameters)
+
+
+def test_summary_with_and_without_grey_cases(viscous):
+    results = [check_case(c, viscous) for c in cases.viscous_v_sweep(135.0, [0.0, 90.0], n=2)]
+    s = summarise(results)
+    assert s["cases"] == 2 and s["cases_all_leading"] == 1
+    assert s["superposition_error_all_leading"] == pytest.approx(results[0].superposition_error)
