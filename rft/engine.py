@@ -15,12 +15,12 @@ bounded for many poses of a large mesh; the backend is called once per chunk.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, fields
 
 import numpy as np
 
 from rft import _kernels, surface as _surface
+from rft.angles import element_angles
 from rft.backends.base import Backend
 from rft.body import Body
 
@@ -420,10 +420,10 @@ def _fill_details(result, body, poses, collected):
     result.alpha[pose, face] = row["alpha"]
     result.weight[pose, face] = row["weight"]
     result.leading = result.weight > 0
-    angles = _element_angles(row["normal"], row["velocity"])
-    if angles is not None:
-        for name, values in zip(("beta", "gamma", "psi"), angles):
-            getattr(result, name)[pose, face] = values
+    angles = element_angles(np.ascontiguousarray(row["normal"]),
+                            np.ascontiguousarray(row["velocity"]))
+    for name, values in zip(("beta", "gamma", "psi"), angles):
+        getattr(result, name)[pose, face] = values
 
 
 def _centroid_depths(body, poses) -> np.ndarray:
@@ -435,12 +435,3 @@ def _centroid_depths(body, poses) -> np.ndarray:
     vertex_depth = poses.vertex_heights(body, 0, poses.k) - (
         poses.position[:, 2:3] + np.einsum("kj,vj->kv", poses.rotation[:, 2, :], body.vertices))
     return vertex_depth[:, body.faces].mean(axis=2)
-
-
-def _element_angles(normals, velocities):
-    try:
-        from rft.angles import element_angles
-    except ImportError as error:  # rft.angles missing from a partial install
-        warnings.warn(f"details without angles: {error}", UserWarning, stacklevel=4)
-        return None
-    return element_angles(np.ascontiguousarray(normals), np.ascontiguousarray(velocities))
