@@ -371,6 +371,10 @@ class Simulation:
 
     def step(self):
         """Advance one time step: P2G, grid update, G2P, constitutive update."""
+        # numba's thread count is per calling thread; a pool wider than our blocks would make
+        # every parallel region wait for idle threads (ms each on a loaded machine)
+        if numba.get_num_threads() != self.threads:
+            numba.set_num_threads(self.threads)
         self._set_intruder_velocity()
         self._p2g()
         self._grid_update()
