@@ -166,33 +166,63 @@ def test_viscous_rft_is_exact_for_its_own_patch():
 
 # --------------------------------------------------------------------------- granular (MPM)
 
+# The MPM cases run in a child process with one numba thread: on a shared 2-core machine the
+# solver's parallel kernels spend most of a tiny case waiting for their thread pool (measured
+# 2.2 s against 0.17 s for the same case).
+GRANULAR_SCRIPT = """
+import json, numpy as np, rft
+from rft.check.checker import Case, check_case
+from rft.check.media import GranularMedium
+from rft.check.types import Motion, Part
+from solvers.plasticity import Circle
+
+medium = GranularMedium(dx=0.005, travel=0.005, margin=0.6, threads=1, perimeter_bins=16,
+                        backend=rft.get_backend("li2013", zeta=%(zeta)r))
+one = check_case(Case("disc", [Part("disc", Circle(0.006))],
+                      Motion((0.0, -0.025), (0.2, 0.0))), medium)
+medium.perimeter_bins = 0
+parts = [Part("left", Circle(0.006, centre=(-0.05, 0.0))),
+         Part("right", Circle(0.006, centre=(0.05, 0.0)))]
+two = check_case(Case("two discs", parts, Motion((0.0, -0.025), (0.0, -0.2))), medium, rft=False)
+print(json.dumps({"one": one.as_dict(), "two": two.as_dict(),
+                  "two_noise": float(np.linalg.norm(two.whole.stderr.sum(axis=0)) + sum(
+                      np.linalg.norm(a.stderr) for a in two.alone))}))
+"""
+
+
 @pytest.fixture(scope="module")
-def tiny_granular(li2013):
-    return GranularMedium(dx=0.005, travel=0.005, backend=li2013, margin=0.6, threads=1)
+def granular_runs():
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("solvers.plasticity")
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+    done = subprocess.run([sys.executable, "-c", GRANULAR_SCRIPT % {"zeta": ZETA}], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def test_granular_one_part_has_zero_superposition_error(tiny_granular):
-    from solvers.plasticity import Circle
-
-    case = Case("disc", [Part("disc", Circle(0.006))], Motion((0.0, -0.025), (0.2, 0.0)))
-    result = check_case(case, tiny_granular)
-    assert result.superposition_error == 0.0
-    assert result.force[0] < 0  # drag opposes the motion
-    assert result.rft is not None and result.rft_error is not None
+def test_granular_one_part_has_zero_superposition_error(granular_runs):
+    one = granular_runs["one"]
+    assert one["superposition_error"] == 0.0
+    assert one["force"][0] < 0  # drag opposes the motion
+    assert one["rft_error"] is not None
 
 
-def test_granular_far_apart_parts_add(tiny_granular):
-    """Two discs far apart in one bed: the sum of each alone equals the whole to the noise."""
-    from solvers.plasticity import Circle
+def test_granular_perimeter_traction_sums_to_the_force(granular_runs):
+    one = granular_runs["one"]
+    per = one["perimeter"]
+    total = np.sum(np.asarray(per["traction"]) * np.asarray(per["bin_length"])[:, None], axis=0)
+    assert np.allclose(total, one["force"], rtol=0.02, atol=0.02 * np.linalg.norm(one["force"]))
 
-    parts = [Part("left", Circle(0.006, centre=(-0.05, 0.0))),
-             Part("right", Circle(0.006, centre=(0.05, 0.0)))]
-    case = Case("two discs", parts, Motion((0.0, -0.025), (0.0, -0.2)))
-    result = check_case(case, tiny_granular, rft=False)
-    noise = np.linalg.norm(result.whole.stderr.sum(axis=0)) + sum(
-        np.linalg.norm(a.stderr) for a in result.alone)
-    diff = np.linalg.norm(result.force - result.force_parts)
-    assert diff <= max(3 * noise, 0.02 * np.linalg.norm(result.force))
+
+def test_granular_far_apart_parts_add(granular_runs):
+    """Two discs far apart in one bed: the parts alone add up to the whole within the noise."""
+    two = granular_runs["two"]
+    diff = np.linalg.norm(np.subtract(two["force"], two["force_parts"]))
+    assert diff <= max(3 * granular_runs["two_noise"], 0.02 * np.linalg.norm(two["force"]))
 
 
 # --------------------------------------------------------------------------- reports

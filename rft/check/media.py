@@ -25,6 +25,9 @@ from rft.check.types import Motion, Part, RFTPrediction, SimulatedForces
 
 __all__ = ["Medium", "GranularMedium", "ViscousMedium"]
 
+# Settling time in P-wave transits of the bed height (Simulation.settle's default).
+SETTLE_TRANSITS = 20.0
+
 
 class Medium(Protocol):
     """What the checker needs of a medium (see the module docstring)."""
@@ -126,18 +129,17 @@ class GranularMedium:
                         angle=motion.orientation, velocity=tuple(motion.velocity),
                         omega=motion.angular_velocity, name="body")
         sim = Simulation(bed, self.material, [body], threads=self.threads)
-        sim.settle()
+        speed = float(np.linalg.norm(motion.velocity))
+        duration = self.travel / speed + 0.5 * body.ramp_time
+        window_t0 = self.window_start * self.travel / speed + 0.5 * body.ramp_time
+        # the solver's default settling time (Simulation.settle), stated so the sensor knows it
+        settle = SETTLE_TRANSITS * bed.height / sim.material.p_wave_speed
         sensor = None
         if self.perimeter_bins:
             from rft.check.traction import PerimeterSensor
 
-        speed = float(np.linalg.norm(motion.velocity))
-        duration = self.travel / speed + 0.5 * body.ramp_time
-        window_t0 = self.window_start * self.travel / speed + 0.5 * body.ramp_time
-        if self.perimeter_bins:
-            from rft.check.traction import PerimeterSensor
-
-            sensor = PerimeterSensor(sim, shapes, self.perimeter_bins, window_t0)
+            sensor = PerimeterSensor(sim, shapes, self.perimeter_bins, window_t0, settle)
+        sim.settle(duration=settle)
         sim.run(duration, record_every=self.record_every)
         t, f, pos = sim.force_history()
         window = (window_t0, t[-1])

@@ -201,44 +201,69 @@ def _orientation_plot(group, medium, results, out):
 
 
 def _perimeter_plot(result, out):
+    """Outline with traction arrows (left) and normal/tangential traction along it (right)."""
     import matplotlib.pyplot as plt
 
     e = result.rft.elements
     point, traction = np.asarray(e["point"]), np.asarray(e["traction"])
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
-    ax.plot(*np.vstack([point, point[:1]]).T, color="0.5", lw=1)
-    scale = 0.25 * np.ptp(point, axis=0).max() / max(np.abs(traction).max(), 1e-30)
-    lead = np.asarray(e["leading"])
-    ax.quiver(*point[lead].T, *(traction[lead] * scale).T, color="tab:red", angles="xy",
-              scale_units="xy", scale=1, width=0.004, label="RFT per element")
+    normal, lead = np.asarray(e["normal"]), np.asarray(e["leading"])
     per = result.whole.perimeter
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 5))
+    ax.plot(*np.vstack([point, point[:1]]).T, color="0.5", lw=1)
+    size = 0.5 * np.ptp(point, axis=0).max()
+    peak = max(np.abs(traction).max(), 1e-30)
+    scale = 0.6 * size / peak
+    every = max(1, len(point) // 36)  # about as many RFT arrows as simulation bins
+    sel = np.flatnonzero(lead)[::every]
+    # arrows end on the perimeter: the traction the medium puts on the body there
+    ax.quiver(*point[sel].T, *(traction[sel] * scale).T, color="tab:red", angles="xy",
+              scale_units="xy", scale=1, width=0.005, pivot="tip", label="RFT per element")
     if per is not None:
         ax.quiver(*np.asarray(per["point"]).T, *(np.asarray(per["traction"]) * scale).T,
-                  color="tab:blue", angles="xy", scale_units="xy", scale=1, width=0.004,
-                  alpha=0.7, label="simulation (grid momentum exchange)")
+                  color="tab:blue", angles="xy", scale_units="xy", scale=1, width=0.005,
+                  pivot="tip", alpha=0.8, label="simulation (grid momentum exchange)")
     centre = result.whole.position
-    size = 0.5 * np.ptp(point, axis=0).max()
-    ref = max(np.linalg.norm(result.force), 1e-30)
+    ref = max(np.linalg.norm(result.force), np.linalg.norm(result.rft.force), 1e-30)
     for f, c, lab in ((result.force, "tab:blue", "resultant, simulation"),
                       (result.rft.force, "tab:red", "resultant, RFT")):
-        ax.annotate("", centre + np.asarray(f) / ref * size, centre,
-                    arrowprops=dict(arrowstyle="-|>", color=c, lw=2))
-        ax.plot([], [], color=c, lw=2, label=lab)
+        ax.annotate("", centre + np.asarray(f) / ref * 1.5 * size, centre,
+                    arrowprops=dict(arrowstyle="-|>", color=c, lw=2.5))
+        ax.plot([], [], color=c, lw=2.5, label=lab)
     v = result.motion.velocity / np.linalg.norm(result.motion.velocity)
-    ax.annotate("v", centre + 1.6 * size * v, centre + 1.2 * size * v,
-                arrowprops=dict(arrowstyle="->", color="k"))
+    ax.annotate("", centre + 2.4 * size * v, centre + 1.8 * size * v,
+                arrowprops=dict(arrowstyle="->", color="k", lw=1.5))
+    ax.text(*(centre + 2.5 * size * v), "v")
     ax.set_aspect("equal")
-    ax.set_title(f"{result.name}: traction on the perimeter\n"
-                 f"|F - F_RFT|/|F| = {_pct(result.rft_error)}", fontsize=10)
-    ax.legend(fontsize=7, loc="lower left")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("z (m)")
-    lim = 2.0 * size
+    lim = 2.8 * size
     ax.set_xlim(centre[0] - lim, centre[0] + lim)
     ax.set_ylim(centre[1] - lim, centre[1] + lim)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("z (m)")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.set_title(f"{result.name}: traction on the perimeter", fontsize=10)
+
+    s = np.asarray(e["s"])
+    tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+    ax2.plot(s, np.einsum("ij,ij->i", traction, normal), "-", color="tab:red",
+             label="RFT, normal")
+    ax2.plot(s, np.einsum("ij,ij->i", traction, tangent), "--", color="tab:red",
+             label="RFT, tangential")
+    if per is not None:
+        # the simulation's bins, resolved on the RFT elements' normals at the bin centres
+        k = np.searchsorted(s, np.asarray(per["s"])).clip(0, len(s) - 1)
+        t_sim = np.asarray(per["traction"])
+        ax2.plot(per["s"], np.einsum("ij,ij->i", t_sim, normal[k]), "o-", color="tab:blue",
+                 ms=3, label="simulation, normal")
+        ax2.plot(per["s"], np.einsum("ij,ij->i", t_sim, tangent[k]), "s--", color="tab:blue",
+                 ms=3, label="simulation, tangential")
+    ax2.axhline(0.0, color="0.7", lw=0.8)
+    ax2.set_xlabel("arc length along the outline, counter-clockwise (m)")
+    ax2.set_ylabel("traction (Pa = N/m per m of perimeter)")
+    ax2.legend(fontsize=7)
+    ax2.set_title(f"|F - F_RFT|/|F| = {_pct(result.rft_error)}", fontsize=10)
     fig.tight_layout()
     path = out / f"perimeter_{_slug(result.name)}.png"
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
 

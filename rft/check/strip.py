@@ -231,7 +231,8 @@ def plane_strain_rft(shapes, motion, backend, *, element_length=None, width=STRI
                             for k in range(len(shapes))])
     shadowed = np.array([_shadowed_fraction(alone_weight[part == k], seg_weight[part == k],
                                             length[part == k]) for k in range(len(shapes))])
-    elements = {"point": midpoint, "normal": normal_body @ rot.T, "traction": traction,
+    arc = np.cumsum(length) - 0.5 * length   # same arc length as rft.check.traction's bins
+    elements = {"point": midpoint, "normal": normal_body @ rot.T, "traction": traction, "s": arc,
                 "length_or_area": length, "part": part, "leading": lead,
                 "leading_alone": alone_weight > 0}
     return RFTPrediction(force=part_forces.sum(axis=0), part_forces=part_forces,
