@@ -1,8 +1,7 @@
 """One resistive-force-plot (RFP) case: a plate at attack angle beta moving at intrusion angle gamma.
 
 Conventions (shared/reference/rft_laws.md section 2): the simulation's x axis is r_hat, the
-horizontal direction of motion (for vertical motion: the horizontal direction of the leading
-face's outward normal, x if that is vertical too); z up; gamma > 0 is downward motion, so the
+horizontal direction of motion; z up; gamma > 0 is downward motion, so the
 plate moves along (cos gamma, -sin gamma); the plate's outward normals are
 +-(-sin beta, cos beta) (both faces give the same beta); the traction is
 t / |z| = -alpha_x r_hat + alpha_z z_hat, so
@@ -11,6 +10,12 @@ t / |z| = -alpha_x r_hat + alpha_z z_hat, so
 
 with F the grains' force per unit thickness on the plate (its at-rest value subtracted), L the
 plate length and d the depth of the plate's centre below the undisturbed surface at each sample.
+
+Vertical motion (gamma = +-pi/2): r_hat stays +x, the frame of Li's experiments and of the
+smooth Fourier fits, so (beta, +-pi/2) for beta < 0 is the mirror image of (-beta, +-pi/2) and
+alpha_z(b, pi/2) = alpha_z(-b, pi/2), alpha_x(b, pi/2) = -alpha_x(-b, pi/2) (rft_laws.md mirror
+symmetry). The engine's rule for vertical motion (r_hat along the leading normal) picks the
+member of that pair with n_r >= 0; both give the same world-frame force.
 """
 
 import time
@@ -65,7 +70,7 @@ def plate_geometry(beta, gamma):
     tangent : (2,) float, along the plate
     normal : (2,) float, outward normal of the leading face
     direction : (2,) float, unit velocity
-    r_sign : float, +1 (r_hat = +x) or -1 (r_hat = -x, only for vertical motion)
+    r_sign : float, +1: r_hat = +x (kept as a return value for callers that flip frames)
     """
     if not (-np.pi / 2 - 1e-12 <= gamma <= np.pi / 2 + 1e-12):
         raise InputError(f"gamma must lie in [-pi/2, pi/2], got {gamma}")
@@ -78,8 +83,6 @@ def plate_geometry(beta, gamma):
         direction[0] = 0.0
     lead = n if n @ direction >= 0 else -n
     r_sign = 1.0
-    if direction[0] == 0.0 and lead[0] < -1e-12:
-        r_sign = -1.0
     return tangent, lead, direction, r_sign
 
 
@@ -186,3 +189,38 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
                     window=(float(moved[sel][0]), float(moved[sel][-1])),
                     history=dict(travel=moved, alpha_x=ax, alpha_z=az), metadata=meta)
     return (res, sim) if return_simulation else res
+
+
+def garden_hoe(beta, gamma, material=GLASS_BEADS, *, length, cells_per_length=8, speed=0.2,
+               travel=0.3, contact="rough", mu_w=0.0, gravity=9.81, window_start=0.5,
+               n_batches=8, threads=None):
+    """Force per unit thickness on a plate whose top edge touches the surface (the seed's garden
+    hoe, exact RFT: F = rho_c g L^2 Psi(beta, gamma, mu_c, mu_w) in plane strain).
+
+    Returns
+    -------
+    force : (2,) float (N/m), stderr : (2,) float, metadata : dict
+    """
+    dx = length / cells_per_length
+    thickness = 2.5 * dx
+    tangent, lead, direction, r_sign = plate_geometry(beta, gamma)
+    hz = 0.5 * length * abs(tangent[1])
+    hx = 0.5 * length * abs(tangent[0]) + thickness
+    D = travel * length
+    ncx = int(np.ceil((2 * max(2.5 * length, 0.0) + 2 * hx + D * abs(direction[0])) / dx))
+    ncz = int(np.ceil((2 * hz + 2.0 * length + D * max(0.0, -direction[1])) / dx))
+    width, height = ncx * dx, ncz * dx
+    x0 = 2.5 * length + hx + max(0.0, -D * direction[0])
+    z0 = height - hz  # top edge (the plate's upper end) at the surface
+    bed = Bed(width=width, height=height, dx=dx, headroom=0.4)
+    plate = Plate(length, thickness, angle=float(np.arctan2(tangent[1], tangent[0])))
+    it = Intruder(plate, position=(x0, z0), velocity=tuple(speed * direction), contact=contact,
+                  mu_w=mu_w, name="hoe")
+    sim = Simulation(bed, material, [it], gravity=gravity, threads=threads)
+    sim.settle()
+    sim.run(D / speed + 0.5 * it.ramp_time, record_every=10)
+    t, f, pos = sim.force_history()
+    moved = np.hypot(pos[:, 0, 0] - x0, pos[:, 0, 1] - z0)
+    sel = moved >= window_start * D
+    mean, se = batch_means(f[sel, 0], n_batches)
+    return mean, se, dict(dx=dx, dt=sim.dt, n_points=len(sim.x), steps=sim.step_count, E=sim.material.E)

@@ -137,6 +137,11 @@ class Snapshot:
     rho_c: float
 
 
+CONTACT_BLEND = (1.0, 1.0)
+"""(out, width) of the intruder contact blend, in cells: weight 1 for sd <= (out - width) dx,
+falling linearly to 0 at sd = out dx. See Simulation.__init__ for why."""
+
+
 def _smoothstep(s):
     s = min(max(s, 0.0), 1.0)
     return s * s * (3.0 - 2.0 * s)
@@ -184,7 +189,7 @@ class Simulation:
         # loaded static wall leaks: grains creep into it and the wall force relaxes toward zero
         # (a smooth wall at rest fell to 0.5 K0 and kept falling). Full constraint up to the
         # surface and a one-cell ramp outside it keeps the smoothing in time without the leak.
-        self.blend = (1.0, 1.0)
+        self.blend = CONTACT_BLEND
         self.intruders = list(intruders)
         self.g = float(gravity)
         self.start = start

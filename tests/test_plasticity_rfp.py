@@ -1,0 +1,73 @@
+"""rfp cases on small grids: conventions, rate independence, scaling with rho_c g and L^2."""
+
+import numpy as np
+import pytest
+
+from solvers.plasticity import GLASS_BEADS, Material, rfp
+from solvers.plasticity.case import garden_hoe, plate_geometry
+
+SMALL = dict(length=0.04, depth=0.06, cells_per_length=6, travel=0.4, threads=1)
+
+
+def test_plate_geometry_conventions():
+    # horizontal plate pushed down: leading face is the bottom, r_hat = x
+    t, n, v, r = plate_geometry(0.0, np.pi / 2)
+    np.testing.assert_allclose(n, [0, -1], atol=1e-12)
+    np.testing.assert_allclose(v, [0, -1], atol=1e-12)
+    assert r == 1.0
+    # vertical plate moving sideways: normal +x, beta = pi/2 (either face gives the same beta)
+    t, n, v, r = plate_geometry(np.pi / 2, 0.0)
+    np.testing.assert_allclose(n, [1, 0], atol=1e-12)
+    # tilted plate moving straight down: the leading face is the lower one
+    t, n, v, r = plate_geometry(np.pi / 4, np.pi / 2)
+    np.testing.assert_allclose(n, [np.sqrt(0.5), -np.sqrt(0.5)], atol=1e-12)
+    assert r == 1.0
+
+
+@pytest.fixture(scope="module")
+def push_down():
+    return rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.2, **SMALL)
+
+
+def test_push_down_sign_and_metadata(push_down):
+    r = push_down
+    assert r.alpha_z > 0 and abs(r.alpha_x) < 0.05 * r.alpha_z
+    assert 0 < r.stderr_z < 0.1 * r.alpha_z
+    assert r.window[0] >= 0.4 * r.metadata["travel"] - 1e-9
+    for key in ("dx", "dt", "material", "bed", "wall_time", "rest_force", "speed"):
+        assert key in r.metadata
+
+
+@pytest.mark.xfail(strict=True, reason="known: alpha_z(0, pi/2) rises ~linearly with speed "
+                   "(0.238/0.257/0.280/0.320 N/cm^3 at 0.05/0.1/0.2/0.4 m/s on this grid) and with "
+                   "E; see the report. The test states the requirement.")
+def test_rate_independence(push_down):
+    """alpha at 0.1 and 0.2 m/s (rho V^2 under 0.1 % of the pressure) agree within 2 standard
+    errors of the difference."""
+    slow = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.1, **SMALL)
+    diff = slow.alpha_z - push_down.alpha_z
+    assert abs(diff) < 2 * np.hypot(slow.stderr_z, push_down.stderr_z) + 1e-9, (slow.alpha_z, push_down.alpha_z)
+
+
+def test_alpha_scales_with_rho_c_exactly(push_down):
+    """Doubling rho_c doubles E (chosen from rho_c g H), leaves c_p, dt and every step the same."""
+    heavy = rfp(0.0, np.pi / 2, Material(mu_c=0.38, rho_c=2 * 1638.0), speed=0.2, **SMALL)
+    assert heavy.alpha_z / 2 == pytest.approx(push_down.alpha_z, rel=1e-6)
+
+
+def test_alpha_scales_with_g(push_down):
+    """alpha / (rho_c g) is the same at 2 g (dt changes with c_p ~ sqrt(g): close, not bitwise)."""
+    r2 = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.2, gravity=2 * 9.81, **SMALL)
+    a1, a2 = push_down.alpha_z, r2.alpha_z / 2
+    assert abs(a2 - a1) < 3 * np.hypot(push_down.stderr_z, r2.stderr_z / 2) + 0.02 * a1
+
+
+def test_garden_hoe_force_scales_as_L_squared():
+    """Plate touching the surface: F / width = rho_c g L^2 Psi. With the speed Froude-scaled
+    (V ~ sqrt(g L)) the discrete problem is exactly similar; at equal speed it still holds to a
+    few percent (quasi-static)."""
+    kw = dict(cells_per_length=6, travel=0.3, threads=1)
+    f1, s1, _ = garden_hoe(np.pi / 2, 0.0, length=0.04, speed=0.1, **kw)
+    f2, s2, _ = garden_hoe(np.pi / 2, 0.0, length=0.08, speed=0.1 * np.sqrt(2), **kw)
+    np.testing.assert_allclose(f2 / 4, f1, rtol=1e-6, atol=1e-9 * abs(f1[0]))
+    assert f1[0] < 0  # the grains resist the plate moving +x
