@@ -88,7 +88,8 @@ def plate_geometry(beta, gamma):
 
 def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cells_per_length=None,
         speed=0.2, travel=None, preset="production", contact="rough", mu_w=0.0, ppc=2,
-        gravity=9.81, window_start=0.4, n_batches=10, threads=None, return_simulation=False):
+        gravity=9.81, window_start=0.4, n_batches=10, threads=None, rounded=False,
+        return_simulation=False):
     """Compute alpha(beta, gamma) for a plate in plane strain.
 
     Parameters
@@ -115,6 +116,8 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
     window_start : float
         The steady window is travel in [window_start, 1] x travel.
     threads : int or None
+    rounded : bool
+        Semicircular plate ends instead of square corners.
     return_simulation : bool
         Also return the :class:`Simulation` (for snapshots and plots).
 
@@ -158,7 +161,8 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
     x0 = margin + hx + max(0.0, -xs_travel)
     z0 = height - depth
     bed = Bed(width=width, height=height, dx=dx, ppc=ppc, headroom=min(0.5, max(0.2, 0.5 * length / height + 0.1)))
-    plate = Plate(length, thickness, angle=float(np.arctan2(tangent[1], tangent[0])), part="plate")
+    plate = Plate(length, thickness, angle=float(np.arctan2(tangent[1], tangent[0])),
+                  rounded=rounded, part="plate")
     intruder = Intruder(plate, position=(x0, z0), velocity=tuple(speed * direction),
                         contact=contact, mu_w=mu_w, name="plate")
     t0 = time.perf_counter()
@@ -179,7 +183,7 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
     m = sim.material
     meta = dict(length=length, depth=depth, thickness=thickness, cells_per_length=cells_per_length,
                 dx=dx, dt=sim.dt, speed=speed, travel=D, ramp_time=intruder.ramp_time,
-                contact=contact, mu_w=mu_w, ppc=ppc, bed=(width, height), n_points=len(sim.x),
+                contact=contact, mu_w=mu_w, ppc=ppc, rounded=rounded, bed=(width, height), n_points=len(sim.x),
                 steps=sim.step_count, wall_time=wall, threads=sim.threads,
                 material=dict(mu_c=m.mu_c, rho_c=m.rho_c, E=m.E, nu=m.nu), gravity=gravity,
                 rest_force=sim.rest_force[0].tolist(), window_start=window_start,
