@@ -215,7 +215,8 @@ def test_granular_perimeter_traction_sums_to_the_force(granular_runs):
     one = granular_runs["one"]
     per = one["perimeter"]
     total = np.sum(np.asarray(per["traction"]) * np.asarray(per["bin_length"])[:, None], axis=0)
-    assert np.allclose(total, one["force"], rtol=0.02, atol=0.02 * np.linalg.norm(one["force"]))
+    # the bins hold every step of the window, the part force its 10-step records: ~1 % apart
+    assert np.allclose(total, one["force"], rtol=0.03, atol=0.03 * np.linalg.norm(one["force"]))
 
 
 def test_granular_far_apart_parts_add(granular_runs):
@@ -260,3 +261,36 @@ def test_summary_with_and_without_grey_cases(viscous):
     s = summarise(results)
     assert s["cases"] == 2 and s["cases_all_leading"] == 1
     assert s["superposition_error_all_leading"] == pytest.approx(results[0].superposition_error)
+
+
+def test_results_json_round_trip(tmp_path, viscous):
+    from rft.check.report import write_report
+    from rft.check.types import case_result_from_dict
+
+    results = [check_case(c, viscous) for c in cases.viscous_v_sweep(180.0, [30.0], n=2)]
+    write_report({"flat 180 deg": {"viscous": results}}, tmp_path, plots=False)
+    data = json.loads((tmp_path / "results.json").read_text())
+    back = case_result_from_dict(data["sections"]["flat 180 deg"]["viscous"][0])
+    assert back.superposition_error == pytest.approx(results[0].superposition_error)
+    assert back.rft_error == pytest.approx(results[0].rft_error)
+
+
+def test_cli_run_and_merge(tmp_path, capsys):
+    from rft.check.cli import main
+
+    assert main(["run", "--medium", "viscous", "--shapes", "v135", "--phi-step", "180",
+                 "--n", "2", "--report", str(tmp_path / "a")]) == 0
+    assert "superposition" in capsys.readouterr().out
+    assert main(["merge", str(tmp_path / "a" / "results.json"),
+                 "--report", str(tmp_path / "b")]) == 0
+    merged = json.loads((tmp_path / "b" / "results.json").read_text())
+    assert merged["summaries"]["V 135 deg"]["viscous"]["cases"] == 2
+
+
+def test_viscous_hoe_scaling_from_the_stokes_study():
+    from rft.check.scaling import viscous_hoe_scaling
+
+    s = viscous_hoe_scaling()
+    direct, rft_ = s["viscous (3D Stokes, square hoe)"], s["viscous RFT (patch 0.01 m)"]
+    assert direct["exponent"] == pytest.approx(1.0, abs=0.02)
+    assert rft_["exponent"] == pytest.approx(2.0, abs=1e-6)

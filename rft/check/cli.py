@@ -47,11 +47,41 @@ def _granular_backend(args):
     return None
 
 
+def table_resolution(args):
+    """Fill ``args.dx`` and ``args.thickness`` from the table's solver settings where not given.
+
+    The direct simulations then run on the table's grid (its plate length / cells per length)
+    with plates as thick as the table's (2.5 cells, the solver's default), in its material.
+    """
+    settings, medium = {}, {}
+    if args.table:
+        from rft.tables.schema import read_table
+
+        table = read_table(args.table)
+        settings, medium = dict(table.settings), dict(table.medium)
+    if args.dx is None:
+        if "length" in settings and "cells_per_length" in settings:
+            args.dx = float(settings["length"]) / float(settings["cells_per_length"])
+        else:
+            args.dx = 0.005
+    if getattr(args, "thickness", "absent") is None:
+        thickness = settings.get("thickness")
+        args.thickness = 2.5 * args.dx if thickness is None else float(thickness)
+    return medium
+
+
 def granular_medium(args):
-    """GranularMedium from the command-line settings."""
+    """GranularMedium from the command-line settings (and the table's, see table_resolution)."""
     from rft.check.media import GranularMedium
 
-    return GranularMedium(dx=args.dx, travel=args.travel, backend=_granular_backend(args),
+    medium = table_resolution(args)
+    material = None
+    if "mu_c" in medium:
+        from solvers.plasticity import Material
+
+        material = Material(mu_c=float(medium["mu_c"]), rho_c=float(medium["rho_c"]))
+    return GranularMedium(material=material, dx=args.dx, travel=args.travel,
+                          margin=args.margin, backend=_granular_backend(args),
                           perimeter_bins=args.perimeter_bins, threads=args.threads)
 
 
@@ -95,6 +125,8 @@ def _cmd_run(args) -> int:
     from rft.check.checker import check_sweep, summarise
 
     media = {"granular": granular_medium, "viscous": viscous_medium}
+    if "granular" in args.medium:
+        table_resolution(args)
     sections = {}
     for shape in _names(args.shapes, SHAPES):
         for name in _names(args.medium, media):
@@ -134,6 +166,7 @@ def _settings_note(args) -> str:
 def _cmd_scaling(args) -> int:
     from rft.check.scaling import garden_hoe_scaling
 
+    table_resolution(args)
     scaling = garden_hoe_scaling(_floats(args.sizes), dx=args.dx, backend=_granular_backend(args),
                                  threads=args.threads)
     for medium, s in scaling.items():
@@ -148,14 +181,38 @@ def _cmd_scaling(args) -> int:
     return 0
 
 
+def _cmd_merge(args) -> int:
+    """One report from the results.json files of several runs (sections merged)."""
+    from rft.check.report import write_report
+    from rft.check.types import case_result_from_dict
+
+    sections, notes, extra = {}, [], {}
+    for path in args.results:
+        with open(path) as handle:
+            data = json.load(handle)
+        for group, by_medium in data["sections"].items():
+            for medium, rows in by_medium.items():
+                sections.setdefault(group, {})[medium] = [case_result_from_dict(r) for r in rows]
+        extra.update(data.get("extra") or {})
+        notes.append(f"* `{path}`: {data.get('notes', '').strip()}")
+    paths = write_report(sections, args.report, title=args.title,
+                         notes="Merged from:\n\n" + "\n".join(notes), extra=extra)
+    print(f"wrote {paths['markdown']}, {paths['json']} and {len(paths['plots'])} plots")
+    return 0
+
+
 def _add_granular(parser):
     g = parser.add_argument_group("granular (plane-strain MPM)")
     g.add_argument("--table", help="RFP table (HDF5) for the RFT prediction")
     g.add_argument("--li2013-zeta", type=float, default=None,
                    help="use the li2013 fit with this scale (N/m^3) instead of a table")
-    g.add_argument("--dx", type=float, default=0.005, help="grid spacing (m)")
+    g.add_argument("--dx", type=float, default=None,
+                   help="grid spacing (m); default the table's (plate length / cells per "
+                        "length), else 0.005")
     g.add_argument("--travel", type=float, default=0.02, help="distance moved (m)")
     g.add_argument("--threads", type=int, default=None, help="numba threads per simulation")
+    g.add_argument("--margin", type=float, default=1.0,
+                   help="grains around the body, in body extents")
     return g
 
 
@@ -172,10 +229,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--report", help="folder for report.md, results.json and plots")
     run.add_argument("--json", help="also write every case to this JSON file")
     g = _add_granular(run)
-    g.add_argument("--length", type=float, default=0.04, help="V wing length (m)")
-    g.add_argument("--thickness", type=float, default=0.0125, help="V wing thickness (m)")
-    g.add_argument("--depth", type=float, default=0.1, help="body depth (m)")
-    g.add_argument("--radius", type=float, default=0.02,
+    g.add_argument("--length", type=float, default=0.0762, help="V wing length (m)")
+    g.add_argument("--thickness", type=float, default=None,
+                   help="V wing thickness (m); default the table's plates' (2.5 dx)")
+    g.add_argument("--depth", type=float, default=0.15, help="body centroid depth (m)")
+    g.add_argument("--radius", type=float, default=0.03,
                    help="circle radius / diamond half-diagonal (m)")
     g.add_argument("--perimeter-bins", type=int, default=0,
                    help="bins of the simulated perimeter traction (0: none)")
@@ -188,6 +246,12 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--patch-side", type=float, default=None,
                    help="viscous-RFT patch side (m), default 0.01")
     run.set_defaults(func=_cmd_run)
+
+    merge = sub.add_parser("merge", help="one report from several runs' results.json")
+    merge.add_argument("results", nargs="+", help="results.json files")
+    merge.add_argument("--report", required=True, help="folder for the merged report")
+    merge.add_argument("--title", default="RFT superposition check")
+    merge.set_defaults(func=_cmd_merge)
 
     scaling = sub.add_parser("scaling", help="garden hoe: granular ~ L^2 per width, viscous ~ L")
     scaling.add_argument("--sizes", default="0.02,0.03,0.04", help="plate sizes L (m)")

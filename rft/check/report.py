@@ -68,7 +68,7 @@ def write_report(sections, out, *, title="RFT superposition check", notes="", ex
     pictures = []
     if plots:
         pictures = _plots(sections, out, extra)
-    document = {"title": title, "summaries": summaries,
+    document = {"title": title, "notes": notes, "summaries": summaries,
                 "sections": {g: {m: [r.as_dict() for r in rs] for m, rs in media.items()}
                              for g, media in sections.items()},
                 "seed_errors": SEED_ERRORS, "extra": _jsonable(extra or {})}

@@ -226,6 +226,34 @@ class CaseResult:
         return out
 
 
+def case_result_from_dict(data: dict) -> CaseResult:
+    """Inverse of :meth:`CaseResult.as_dict` (arrays back as numpy; for merging reports)."""
+    a = np.asarray
+    motion = Motion(data["motion"]["position"], data["motion"]["velocity"],
+                    data["motion"]["orientation"], data["motion"]["angular_velocity"])
+    whole = SimulatedForces(a(data["part_forces_in_whole"], float), a(data["stderr_whole"], float),
+                            a(data["position_whole"], float), _arrays(data.get("perimeter")),
+                            data.get("simulation_meta", {}))
+    if len(data["part_names"]) == 1:
+        alone = [whole]
+    else:
+        alone = [SimulatedForces(a([f], float), a([e], float), whole.position)
+                 for f, e in zip(data["part_forces_alone"], data["stderr_alone"])]
+    rft = None
+    if "rft_force" in data:
+        rft = RFTPrediction(a(data["rft_force"], float), a(data["rft_part_forces"], float),
+                            _arrays(data["rft_elements"]), a(data["shadowed_fraction"], float),
+                            data.get("rft_meta", {}))
+    return CaseResult(data["name"], data["medium"], motion, list(data["part_names"]), whole,
+                      alone, rft, bool(data["all_leading"]), dict(data["parameters"]))
+
+
+def _arrays(mapping):
+    if mapping is None:
+        return None
+    return {k: np.asarray(v) if isinstance(v, list) else v for k, v in mapping.items()}
+
+
 def _jsonable(value):
     """Arrays and numpy scalars in nested dicts and lists to plain Python."""
     if isinstance(value, dict):

@@ -1,0 +1,1 @@
+"""Studies of the checker (see README.md in this folder for the commands and results)."""

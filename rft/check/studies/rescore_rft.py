@@ -1,0 +1,69 @@
+"""Re-evaluate the granular RFT predictions of a checker run with another RFP table.
+
+The direct simulations (the expensive part) are kept; only ``F_RFT`` changes, evaluated at the
+same poses (each case's mean position over its averaging window). Use it to see how the RFT
+error depends on the table's resolution without rerunning the MPM.
+
+Run::
+
+    python -m rft.check.studies.rescore_rft RESULTS.json --table TABLE.h5 --report DIR
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from rft.check import cases
+from rft.check.report import write_report
+from rft.check.strip import plane_strain_rft
+from rft.check.types import case_result_from_dict
+
+
+def rebuild_case(parameters):
+    """The plane-strain checker case a result was made from (from its parameters)."""
+    p = parameters
+    if p["shape"] == "circle":
+        return cases.circle(p["radius_m"], p["depth_m"], p["direction_deg"])
+    if p["shape"] == "diamond":
+        return cases.diamond(p["half_diagonal_m"], p["depth_m"], p["direction_deg"])
+    if p["shape"] == "V":
+        return cases.plane_v(p["v_angle_deg"], p["phi_deg"], p["length_m"], p["thickness_m"],
+                             p["depth_m"])
+    raise ValueError(f"cannot rebuild a {p['shape']!r} case")
+
+
+def rescore(results_file, backend):
+    """Sections of ``results_file`` with the granular RFT predictions recomputed."""
+    with open(results_file) as handle:
+        data = json.load(handle)
+    sections = {}
+    for group, by_medium in data["sections"].items():
+        for medium, rows in by_medium.items():
+            results = [case_result_from_dict(r) for r in rows]
+            if medium == "granular":
+                for r in results:
+                    case = rebuild_case(r.parameters)
+                    r.rft = plane_strain_rft([q.geometry for q in case.parts],
+                                             case.motion.moved_to(r.whole.position), backend)
+            sections.setdefault(group, {})[medium] = results
+    return sections, data.get("notes", "")
+
+
+def main(argv=None):
+    import rft
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("results", help="results.json of a checker run")
+    parser.add_argument("--table", required=True, help="RFP table for the new RFT predictions")
+    parser.add_argument("--report", required=True, help="folder for the new report")
+    args = parser.parse_args(argv)
+    sections, notes = rescore(args.results, rft.get_backend("table", path=args.table))
+    notes = (f"RFT rescored with table `{args.table}` (direct simulations from "
+             f"`{args.results}`). Original run: {notes}")
+    paths = write_report(sections, args.report, notes=notes)
+    print(f"wrote {paths['markdown']}, {paths['json']} and {len(paths['plots'])} plots")
+
+
+if __name__ == "__main__":
+    main()
