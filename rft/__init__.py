@@ -27,15 +27,19 @@ _LAZY = {
     "register_backend": "rft.backends",
 }
 
-__all__ = sorted(_LAZY) + ["__version__"]
+# submodules reachable as attributes without an explicit import (``rft.check.run(...)``)
+_SUBMODULES = ("angles", "check", "shapes", "surface", "tables")
+
+__all__ = sorted(_LAZY) + list(_SUBMODULES) + ["__version__"]
 
 
 def __getattr__(name):
-    try:
-        module = _LAZY[name]
-    except KeyError:
-        raise AttributeError(f"module 'rft' has no attribute {name!r}") from None
-    value = getattr(import_module(module), name)
+    if name in _SUBMODULES:
+        value = import_module(f"rft.{name}")
+    elif name in _LAZY:
+        value = getattr(import_module(_LAZY[name]), name)
+    else:
+        raise AttributeError(f"module 'rft' has no attribute {name!r}")
     globals()[name] = value
     return value
 

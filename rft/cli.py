@@ -6,6 +6,7 @@
     rft backends
     rft demo [--out DIR]
     rft tables ...       (RFP tables; see ``rft tables --help``, in rft.tables.cli)
+    rft check ...        (superposition checker; see ``rft check --help``, in rft.check.cli)
     rft mpm ...          (plasticity solver; see ``rft mpm --help``, in solvers.plasticity.cli)
 """
 
@@ -108,7 +109,7 @@ def _cmd_demo(args) -> int:
 
 
 # Sub-commands with parsers of their own, in the modules that implement them: name -> module.
-DELEGATED = {"tables": "rft.tables.cli", "mpm": "solvers.plasticity.cli"}
+DELEGATED = {"tables": "rft.tables.cli", "mpm": "solvers.plasticity.cli", "check": "rft.check.cli"}
 
 
 def _delegate(command: str, argv: list[str]) -> int:
@@ -158,6 +159,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("tables", help="RFP tables: generate, show, fit, plot (see `rft tables -h`)",
                    add_help=False)
+    sub.add_parser("check", help="superposition and RFT checks against direct simulation "
+                   "(see `rft check -h`)", add_help=False)
     sub.add_parser("mpm", help="plasticity solver: runs and pictures (see `rft mpm -h`)",
                    add_help=False)
     return parser
