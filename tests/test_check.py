@@ -294,3 +294,21 @@ def test_viscous_hoe_scaling_from_the_stokes_study():
     direct, rft_ = s["viscous (3D Stokes, square hoe)"], s["viscous RFT (patch 0.01 m)"]
     assert direct["exponent"] == pytest.approx(1.0, abs=0.02)
     assert rft_["exponent"] == pytest.approx(2.0, abs=1e-6)
+
+
+def test_granular_3d_medium_interface_with_a_stand_in_solver(li2013):
+    """The 3D granular medium: any solver function plugs in; here 3D RFT stands in for it,
+    so superposition fails only through shadowing and RFT is exact."""
+    from rft.check.media import GranularMedium3D
+    from rft.check.viscous import mesh_rft
+
+    def stand_in(meshes, motion):
+        # the meshes are already in the world frame: identity pose, the body's velocity
+        forces = mesh_rft(meshes, Motion(np.zeros(3), motion.velocity), li2013).part_forces
+        return forces, np.zeros_like(forces), motion.position
+
+    medium = GranularMedium3D(solver=stand_in, backend=li2013)
+    lead = check_case(cases.v_3d(135.0, 0.0, n=2, depth=0.5), medium)
+    assert lead.all_leading and lead.superposition_error < 1e-9 and lead.rft_error < 1e-9
+    grey = check_case(cases.v_3d(135.0, 90.0, n=2, depth=0.5), medium)
+    assert not grey.all_leading and grey.superposition_error > 0.05

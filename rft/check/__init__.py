@@ -31,7 +31,7 @@ _LAZY = {
     "Case": "rft.check.checker", "check_case": "rft.check.checker",
     "check_sweep": "rft.check.checker", "summarise": "rft.check.checker",
     "Medium": "rft.check.media", "GranularMedium": "rft.check.media",
-    "ViscousMedium": "rft.check.media",
+    "ViscousMedium": "rft.check.media", "GranularMedium3D": "rft.check.media",
     "plane_strain_rft": "rft.check.strip",
     "ViscousDragBackend": "rft.check.viscous",
     "patch_drag_coefficients": "rft.check.viscous",

@@ -20,7 +20,7 @@ from rft.check.checker import Case
 from rft.check.types import Motion, Part
 
 __all__ = ["circle", "diamond", "plane_v", "viscous_v", "directions_sweep", "plane_v_sweep",
-           "viscous_v_sweep", "wing_directions"]
+           "viscous_v_sweep", "v_3d", "v_3d_sweep", "wing_directions"]
 
 
 def _motion_2d(depth, direction_deg, speed):
@@ -127,3 +127,8 @@ def viscous_v(v_angle_deg=135.0, phi_deg=0.0, alignment="vertical", n=6, side=0.
 def viscous_v_sweep(v_angle_deg, phis_deg, **kwargs):
     """:func:`viscous_v` at each orientation."""
     return [viscous_v(v_angle_deg, float(phi), **kwargs) for phi in phis_deg]
+
+
+# The seed's 3D V is the same body in grains (a 3D granular medium takes the same cases).
+v_3d = viscous_v
+v_3d_sweep = viscous_v_sweep

@@ -23,7 +23,7 @@ import numpy as np
 
 from rft.check.types import Motion, Part, RFTPrediction, SimulatedForces
 
-__all__ = ["Medium", "GranularMedium", "ViscousMedium"]
+__all__ = ["Medium", "GranularMedium", "ViscousMedium", "GranularMedium3D"]
 
 # Settling time in P-wave transits of the bed height (Simulation.settle's default).
 SETTLE_TRANSITS = 20.0
@@ -197,6 +197,16 @@ class _Renamed:
 
 # --------------------------------------------------------------------------- viscous
 
+def _world_meshes(parts, motion):
+    """Copies of the parts' meshes moved to the world frame by the motion's pose."""
+    meshes = []
+    for p in parts:
+        mesh = p.geometry.copy()
+        mesh.vertices = motion.position + mesh.vertices @ np.asarray(motion.orientation).T
+        meshes.append(mesh)
+    return meshes
+
+
 @dataclass
 class ViscousMedium:
     """Stokes fluid (regularised-Stokeslet BEM) and viscous RFT (local drag per area).
@@ -221,14 +231,6 @@ class ViscousMedium:
     name: str = "viscous"
     dimension: int = 3
 
-    def _world(self, parts, motion):
-        meshes = []
-        for p in parts:
-            mesh = p.geometry.copy()
-            mesh.vertices = motion.position + mesh.vertices @ np.asarray(motion.orientation).T
-            meshes.append(mesh)
-        return meshes
-
     def simulate(self, parts, motion, reference=None):
         """Stokes forces (N) on each part while they move together."""
         from solvers.stokes import StokesProblem
@@ -238,7 +240,7 @@ class ViscousMedium:
             # as solvers.stokes.superposition_test: the parts alone keep the whole's
             # regularisation length, so only which faces are present differs
             options["eps"] = reference.meta["eps"]
-        problem = StokesProblem(self._world(parts, motion), self.eta,
+        problem = StokesProblem(_world_meshes(parts, motion), self.eta,
                                 free_surface_z=self.free_surface_z, **options)
         result = problem.solve(motion.velocity, motion.angular_velocity, motion.position)
         return SimulatedForces(part_forces=np.asarray(result.part_forces),
@@ -256,3 +258,44 @@ class ViscousMedium:
                                  ViscousDragBackend(c["normal"], c["tangential"]))
         prediction.meta["coefficients"] = c
         return prediction
+
+
+# --------------------------------------------------------------------------- 3D granular
+
+@dataclass
+class GranularMedium3D:
+    """3D granular medium around a direct solver given as a function, and 3D RFT.
+
+    For the seed's 3D V cases once a 3D plasticity solver lands: pass its driver as
+    ``solver``; the checker, cases (:func:`rft.check.cases.v_3d`) and reports need nothing else.
+
+    Parameters
+    ----------
+    solver : callable
+        ``solver(meshes, motion) -> (part_forces (P, 3), stderr (P, 3), position (3,))``:
+        ``meshes`` the parts in the world frame (``trimesh.Trimesh``, open plates allowed),
+        ``motion`` the :class:`rft.check.Motion`; forces of the grains on each part (N) while
+        all move together, and the body-origin position they hold at.
+    backend : rft.Backend, optional
+        RFP law for the RFT prediction (a 3D table or fit).
+    """
+
+    solver: object = None
+    backend: object = None
+    name: str = "granular"
+    dimension: int = 3
+
+    def simulate(self, parts, motion, reference=None):
+        meshes = _world_meshes(parts, motion)
+        forces, stderr, position = self.solver(meshes, motion)
+        return SimulatedForces(part_forces=np.asarray(forces, float),
+                               stderr=np.asarray(stderr, float),
+                               position=np.asarray(position, float))
+
+    def rft_prediction(self, parts, motion):
+        """3D RFT on the parts' two-sided surfaces, shadowed faces dropped."""
+        if self.backend is None:
+            return None
+        from rft.check.viscous import mesh_rft
+
+        return mesh_rft([p.geometry for p in parts], motion, self.backend, occlusion=True)

@@ -20,7 +20,7 @@ import numpy as np
 
 from rft.backends.base import Backend
 
-__all__ = ["ViscousDragBackend", "patch_drag_coefficients", "two_sided"]
+__all__ = ["ViscousDragBackend", "patch_drag_coefficients", "two_sided", "viscous_rft", "mesh_rft"]
 
 
 class ViscousDragBackend(Backend):
@@ -135,8 +135,31 @@ def viscous_rft(meshes, motion, backend):
     Returns
     -------
     RFTPrediction
-        Every face of a plate counts (viscous drag acts on trailing elements too); nothing is
-        shadowed.
+        Every plate element counts once (its leading side; viscous drag acts on trailing
+        elements too, so nothing is shadowed). The drag law needs no depth: the surface is put
+        far above so that every face is submerged.
+    """
+    return mesh_rft(meshes, motion, backend, surface=1e6, occlusion=False)
+
+
+def mesh_rft(meshes, motion, backend, *, surface=0.0, occlusion=True):
+    """RFT force on a 3D composite body of open plates (two-sided), through the engine.
+
+    Parameters
+    ----------
+    meshes : list of trimesh.Trimesh
+        Parts, body frame.
+    motion : rft.check.Motion
+        3D motion (check world: surface at z = ``surface``).
+    backend : rft.Backend
+    surface : float
+    occlusion : bool
+        Drop faces shadowed by another part of the body (granular RFT's leading surface).
+
+    Returns
+    -------
+    RFTPrediction
+        ``shadowed_fraction`` per part: share of its leading area (alone) lost to occlusion.
     """
     import rft
     from rft.check.types import RFTPrediction
@@ -145,16 +168,24 @@ def viscous_rft(meshes, motion, backend):
     with warnings.catch_warnings():  # open, two-sided plates are intended
         warnings.simplefilter("ignore")
         body = rft.Body(mesh, fix_normals=False)
-    # the drag law needs no depth: put the surface far above so every face is submerged
-    result = rft.wrench(body, backend, position=motion.position, rotation=motion.orientation,
-                        velocity=motion.velocity, angular_velocity=motion.angular_velocity,
-                        surface=1e6, details=True)
+    pose = dict(position=motion.position, rotation=motion.orientation, velocity=motion.velocity,
+                angular_velocity=motion.angular_velocity, surface=surface, details=True)
+    result = rft.wrench(body, backend, **pose)
+    shadowed = np.zeros(len(meshes))
+    if occlusion:
+        alone_weight = result.weight
+        result = rft.wrench(body, backend, occlusion=True, **pose)
+        for k in range(len(meshes)):
+            mine = part == k
+            alone = float(np.sum(alone_weight[mine] * body.areas[mine]))
+            kept = float(np.sum(result.weight[mine] * body.areas[mine]))
+            shadowed[k] = 1.0 - kept / alone if alone > 0 else 1.0
     part_forces = np.array([result.face_force[part == k].sum(axis=0)
                             for k in range(len(meshes))])
-    world_centres = motion.position + body.centroids @ np.asarray(motion.orientation).T
-    elements = {"point": world_centres, "normal": body.normals @ np.asarray(motion.orientation).T,
-                "traction": result.traction, "length_or_area": body.areas, "part": part,
-                "leading": result.leading}
+    rotation = np.asarray(motion.orientation)
+    elements = {"point": motion.position + body.centroids @ rotation.T,
+                "normal": body.normals @ rotation.T, "traction": result.traction,
+                "length_or_area": body.areas, "part": part, "leading": result.leading}
     return RFTPrediction(force=part_forces.sum(axis=0), part_forces=part_forces,
-                         elements=elements, shadowed_fraction=np.zeros(len(meshes)),
-                         meta={"backend": backend.metadata})
+                         elements=elements, shadowed_fraction=shadowed,
+                         meta={"backend": getattr(backend, "metadata", repr(backend))})
