@@ -6,7 +6,8 @@ import pytest
 from solvers.plasticity import GLASS_BEADS, Material, rfp
 from solvers.plasticity.case import garden_hoe, plate_geometry
 
-SMALL = dict(length=0.04, depth=0.06, cells_per_length=6, travel=0.4, threads=1)
+SMALL = dict(length=0.04, depth=0.06, cells_per_length=6, travel=0.4, threads=1,
+             extrapolate_speed=False)
 
 
 def test_plate_geometry_conventions():
@@ -38,10 +39,10 @@ def test_push_down_sign_and_metadata(push_down):
         assert key in r.metadata
 
 
-@pytest.mark.xfail(strict=True, reason="known: alpha_z(0, pi/2) rises ~linearly with speed "
+@pytest.mark.xfail(strict=True, reason="known: raw alpha_z(0, pi/2) rises ~linearly with speed "
                    "(0.238/0.257/0.280/0.320 N/cm^3 at 0.05/0.1/0.2/0.4 m/s on this grid) and with "
-                   "E; see the report. The test states the requirement.")
-def test_rate_independence(push_down):
+                   "E, as Pi = rho c V / P; rfp's production preset extrapolates to V = 0.")
+def test_raw_rate_independence(push_down):
     """alpha at 0.1 and 0.2 m/s (rho V^2 under 0.1 % of the pressure) agree within 2 standard
     errors of the difference."""
     slow = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.1, **SMALL)
@@ -71,3 +72,13 @@ def test_garden_hoe_force_scales_as_L_squared():
     f2, s2, _ = garden_hoe(np.pi / 2, 0.0, length=0.08, speed=0.1 * np.sqrt(2), **kw)
     np.testing.assert_allclose(f2 / 4, f1, rtol=1e-6, atol=1e-9 * abs(f1[0]))
     assert f1[0] < 0  # the grains resist the plate moving +x
+
+
+def test_rate_independence_of_speed_extrapolated_alpha():
+    """The zero-speed extrapolations from (0.05, 0.1) and (0.1, 0.2) m/s agree within 2.5
+    standard errors of their difference."""
+    kw = dict(SMALL, extrapolate_speed=True)
+    a = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.1, **kw)
+    b = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.2, **kw)
+    assert abs(a.alpha_z - b.alpha_z) < 2.5 * np.hypot(a.stderr_z, b.stderr_z), (a.alpha_z, b.alpha_z)
+    assert a.metadata["extrapolated_from"] == (0.05, 0.1)

@@ -89,7 +89,7 @@ def plate_geometry(beta, gamma):
 def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cells_per_length=None,
         speed=0.2, travel=None, preset="production", contact="rough", mu_w=0.0, ppc=2,
         gravity=9.81, window_start=0.4, n_batches=10, threads=None, rounded=False,
-        return_simulation=False):
+        extrapolate_speed=None, return_simulation=False):
     """Compute alpha(beta, gamma) for a plate in plane strain.
 
     Parameters
@@ -118,6 +118,14 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
     threads : int or None
     rounded : bool
         Semicircular plate ends instead of square corners.
+    extrapolate_speed : bool or None
+        Run at ``speed`` and ``speed / 2`` and return the linear extrapolation to zero speed,
+        alpha_0 = 2 alpha(V/2) - alpha(V) (standard error sqrt(4 se(V/2)^2 + se(V)^2)); the raw
+        values are in ``metadata["by_speed"]``. Default: True for the "production" preset.
+        Why: the elastic device makes alpha grow about linearly with Pi = rho_c c_p V / P (the
+        pressure of an elastic wave at the plate speed over the resisting pressure); measured
+        alpha depends on V sqrt(E) only, i.e. on Pi, and Pi ~ 1 at 0.2 m/s with elastic strains
+        of 0.4 %. Reaching Pi << 1 directly costs 1 / Pi in steps; the extrapolation costs 3x.
     return_simulation : bool
         Also return the :class:`Simulation` (for snapshots and plots).
 
@@ -127,6 +135,32 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
     """
     if preset not in PRESETS:
         raise InputError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
+    if extrapolate_speed is None:
+        extrapolate_speed = preset == "production"
+    kw = dict(length=length, depth=depth, thickness=thickness, cells_per_length=cells_per_length,
+              travel=travel, preset=preset, contact=contact, mu_w=mu_w, ppc=ppc, gravity=gravity,
+              window_start=window_start, n_batches=n_batches, threads=threads, rounded=rounded)
+    if not extrapolate_speed:
+        return _rfp_single(beta, gamma, material, speed=speed, return_simulation=return_simulation, **kw)
+    fast, sim = _rfp_single(beta, gamma, material, speed=speed, return_simulation=True, **kw)
+    slow = _rfp_single(beta, gamma, material, speed=0.5 * speed, **kw)
+    ext = RFPResult(
+        beta=fast.beta, gamma=fast.gamma,
+        alpha_x=2 * slow.alpha_x - fast.alpha_x, alpha_z=2 * slow.alpha_z - fast.alpha_z,
+        stderr_x=float(np.hypot(2 * slow.stderr_x, fast.stderr_x)),
+        stderr_z=float(np.hypot(2 * slow.stderr_z, fast.stderr_z)),
+        window=slow.window, history=slow.history,
+        metadata=dict(slow.metadata, speed=0.0, extrapolated_from=(0.5 * speed, speed),
+                      wall_time=slow.metadata["wall_time"] + fast.metadata["wall_time"],
+                      by_speed={0.5 * speed: (slow.alpha_x, slow.alpha_z, slow.stderr_x, slow.stderr_z),
+                                speed: (fast.alpha_x, fast.alpha_z, fast.stderr_x, fast.stderr_z)}))
+    return (ext, sim) if return_simulation else ext
+
+
+def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_length, speed, travel,
+                preset, contact, mu_w, ppc, gravity, window_start, n_batches, threads, rounded,
+                return_simulation=False):
+    """One run of :func:`rfp` at one speed."""
     p = PRESETS[preset]
     cells_per_length = p["cells_per_length"] if cells_per_length is None else cells_per_length
     travel = p["travel"] if travel is None else travel
