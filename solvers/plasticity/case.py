@@ -30,9 +30,12 @@ from .simulation import Bed, Intruder, Simulation
 from .stats import batch_means
 
 PRESETS = {
-    # production: the convergence study (studies/convergence.py) moves alpha by a few percent
-    # from 12 to 16 cells per length; see the report in the module docstring of that script.
-    "production": dict(cells_per_length=16, travel=0.5),
+    # production: 12 cells per length. studies/convergence.py (glass beads, L = 5 cm, 10 cm deep,
+    # thickness 2.5 dx, 0.2 m/s): alpha_z(0, pi/2) = 0.239 / 0.214 / 0.201 N/cm^3 at 8 / 12 / 16
+    # cells (-10.6 %, -6.2 %: first order, the thickness and the contact blend both scale with dx),
+    # so 12 cells sits about 15 % above the extrapolated limit and 16 cells about 10 %; 16 costs
+    # 2.4x. Ask for cells_per_length=16 (or more) where that matters.
+    "production": dict(cells_per_length=12, travel=0.5),
     "quick": dict(cells_per_length=8, travel=0.4),
 }
 
