@@ -124,7 +124,11 @@ class GranularMedium:
         from solvers.plasticity import Intruder, Simulation, Union
 
         shapes = [_named(p) for p in parts]
-        bed, shift = self._bed_and_origin(shapes, motion)
+        if reference is not None and "bed_frame" in reference.meta:
+            # a part alone runs in the whole body's bed: same walls, grid, stiffness, settling
+            bed, shift = reference.meta["bed_frame"]
+        else:
+            bed, shift = self._bed_and_origin(shapes, motion)
         body = Intruder(Union(shapes), position=tuple(motion.position + shift),
                         angle=motion.orientation, velocity=tuple(motion.velocity),
                         omega=motion.angular_velocity, name="body")
@@ -155,7 +159,7 @@ class GranularMedium:
                 "window_time_s": list(window), "bed": [bed.width, bed.height],
                 "n_points": len(sim.x), "steps": sim.step_count, "ppc": self.ppc,
                 "material": {"mu_c": m.mu_c, "rho_c": m.rho_c, "E": m.E, "nu": m.nu},
-                "rest_force": sim.rest_force.tolist()}
+                "rest_force": sim.rest_force.tolist(), "bed_frame": (bed, shift)}
         perimeter = None if sensor is None else sensor.result(shift)
         return SimulatedForces(part_forces=np.array(forces), stderr=np.array(errors),
                                position=mean_pos, perimeter=perimeter, meta=meta)

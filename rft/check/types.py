@@ -264,4 +264,6 @@ def _jsonable(value):
         return value.tolist()
     if isinstance(value, np.generic):
         return value.item()
+    if hasattr(value, "__dataclass_fields__"):  # e.g. the solver's Bed
+        return {f: _jsonable(getattr(value, f)) for f in value.__dataclass_fields__}
     return value
