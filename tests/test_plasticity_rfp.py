@@ -39,15 +39,41 @@ def test_push_down_sign_and_metadata(push_down):
         assert key in r.metadata
 
 
+@pytest.fixture(scope="module")
+def extrapolated():
+    """rfp's zero-speed extrapolation from 0.1 and 0.2 m/s (two runs)."""
+    return rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.2, **dict(SMALL, extrapolate_speed=True))
+
+
+def test_extrapolation_combines_the_two_runs(extrapolated, push_down):
+    m = extrapolated.metadata
+    assert m["extrapolated_from"] == (0.1, 0.2)
+    fast = m["by_speed"][0.2]
+    slow = m["by_speed"][0.1]
+    assert fast[1] == push_down.alpha_z  # runs are deterministic at a fixed thread count
+    assert extrapolated.alpha_z == pytest.approx(2 * slow[1] - fast[1], rel=1e-12)
+    assert extrapolated.stderr_z == pytest.approx(np.hypot(2 * slow[3], fast[3]), rel=1e-12)
+
+
 @pytest.mark.xfail(strict=True, reason="known: raw alpha_z(0, pi/2) rises ~linearly with speed "
                    "(0.238/0.257/0.280/0.320 N/cm^3 at 0.05/0.1/0.2/0.4 m/s on this grid) and with "
                    "E, as Pi = rho c V / P; rfp's production preset extrapolates to V = 0.")
-def test_raw_rate_independence(push_down):
-    """alpha at 0.1 and 0.2 m/s (rho V^2 under 0.1 % of the pressure) agree within 2 standard
-    errors of the difference."""
-    slow = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.1, **SMALL)
-    diff = slow.alpha_z - push_down.alpha_z
-    assert abs(diff) < 2 * np.hypot(slow.stderr_z, push_down.stderr_z) + 1e-9, (slow.alpha_z, push_down.alpha_z)
+def test_raw_rate_independence(extrapolated, push_down):
+    """Raw alpha at 0.1 and 0.2 m/s (rho V^2 under 0.1 % of the pressure) agree within 2
+    standard errors of the difference."""
+    _, az, _, sz = extrapolated.metadata["by_speed"][0.1]
+    assert abs(az - push_down.alpha_z) < 2 * np.hypot(sz, push_down.stderr_z)
+
+
+def test_rate_independence_of_speed_extrapolated_alpha(extrapolated):
+    """Zero-speed extrapolations from (0.05, 0.1) and (0.1, 0.2) m/s agree within 2.5 standard
+    errors of their difference."""
+    slowest = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.05, **SMALL)
+    _, a1, _, s1 = extrapolated.metadata["by_speed"][0.1]
+    ext_low = 2 * slowest.alpha_z - a1
+    se_low = np.hypot(2 * slowest.stderr_z, s1)
+    diff = ext_low - extrapolated.alpha_z
+    assert abs(diff) < 2.5 * np.hypot(se_low, extrapolated.stderr_z), (ext_low, extrapolated.alpha_z)
 
 
 def test_alpha_scales_with_rho_c_exactly(push_down):
@@ -73,12 +99,3 @@ def test_garden_hoe_force_scales_as_L_squared():
     np.testing.assert_allclose(f2 / 4, f1, rtol=1e-6, atol=1e-9 * abs(f1[0]))
     assert f1[0] < 0  # the grains resist the plate moving +x
 
-
-def test_rate_independence_of_speed_extrapolated_alpha():
-    """The zero-speed extrapolations from (0.05, 0.1) and (0.1, 0.2) m/s agree within 2.5
-    standard errors of their difference."""
-    kw = dict(SMALL, extrapolate_speed=True)
-    a = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.1, **kw)
-    b = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.2, **kw)
-    assert abs(a.alpha_z - b.alpha_z) < 2.5 * np.hypot(a.stderr_z, b.stderr_z), (a.alpha_z, b.alpha_z)
-    assert a.metadata["extrapolated_from"] == (0.05, 0.1)
