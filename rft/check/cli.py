@@ -157,10 +157,26 @@ def _fmt(value):
     return "-" if value is None else f"{100 * value:.1f} %"
 
 
+GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "travel", "margin", "length", "thickness",
+                 "depth", "radius", "perimeter_bins", "phi_step", "directions", "sizes")
+VISCOUS_KEYS = ("n", "eta", "viscous_depth", "unbounded", "alignment", "patch_side",
+                "phi_step")
+
+
 def _settings_note(args) -> str:
-    settings = ", ".join(f"{k}={v}" for k, v in sorted(vars(args).items())
-                         if k not in ("func", "command", "report", "json"))
-    return f"Settings: {settings}."
+    """The settings of a run, per medium, for the report."""
+    values = vars(args)
+    media = getattr(args, "medium", "granular")
+    lines = []
+    for medium, keys in (("granular", GRANULAR_KEYS), ("viscous", VISCOUS_KEYS)):
+        if medium in media:
+            shown = ", ".join(f"{k}={values[k]}" for k in keys if k in values)
+            lines.append(f"{medium} settings: {shown}.")
+    if "granular" in media:
+        lines.append("Granular forces are per metre of thickness (plane strain), from MPM at "
+                     "the table's grid spacing; the RFT prediction uses the table, at each "
+                     "case's mean position over its averaging window.")
+    return " ".join(lines)
 
 
 def _cmd_scaling(args) -> int:

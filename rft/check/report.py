@@ -32,7 +32,7 @@ SEED_ERRORS = {"V 135 deg": {"granular": 0.073, "granular_leading": 0.039, "visc
 
 
 def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_").lower()
+    return re.sub(r"[^A-Za-z0-9-]+", "_", text).strip("_").lower()  # keep signs: -45 != 45
 
 
 def _pct(value) -> str:
@@ -191,7 +191,8 @@ def _orientation_plot(group, medium, results, out):
     unit = "N/m" if force.shape[1] == 2 else "N"
     ax.set_xlabel("orientation phi (deg)")
     ax.set_ylabel(f"force ({unit})")
-    ax.set_title(f"{group}, {medium}: direct (solid) vs superposed (dashed)")
+    ax.set_title(f"{group}, {medium}: direct (solid), parts superposed (dashed)"
+                 + (", RFT (dotted)" if medium == "granular" else ""), fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     path = out / f"forces_{_slug(group)}_{medium}.png"
