@@ -8,18 +8,13 @@ Run:  python benchmarks/bench_mpm.py [--points-per-side N] [--steps S] [--rfp]
 """
 
 import argparse
-import json
-import platform
 import time
 
 import numba
 import numpy as np
 
+from _common import Report
 from solvers.plasticity import GLASS_BEADS, Bed, Intruder, Plate, Simulation
-
-
-def machine():
-    return f"{platform.processor() or platform.machine()}, {numba.config.NUMBA_NUM_THREADS} threads, {platform.system()}"
 
 
 def throughput(threads, dx=0.0025, steps=300):
@@ -44,16 +39,14 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--rfp", action="store_true", help="also time one production rfp case")
     a = ap.parse_args(argv)
-    figures = []
+    report = Report()
     nmax = numba.config.NUMBA_NUM_THREADS
-    print(f"{'threads':>7s} {'points':>8s} {'M point-updates/s':>18s} {'speed-up':>8s}")
     base = None
     for th in sorted({1, nmax}):
         rate, n = throughput(th, a.dx, a.steps)
         base = rate if base is None else base
-        print(f"{th:7d} {n:8d} {rate / 1e6:18.2f} {rate / base:8.2f}")
-        figures.append({"name": "mpm_point_updates_per_s", "value": rate, "unit": "1/s",
-                        "threads": th, "machine": machine()})
+        print(f"{n} points, {th} thread(s): speed-up {rate / base:.2f} over one thread")
+        report.add("mpm point updates", rate, "1/s", th)
     if a.rfp:
         from solvers.plasticity import rfp
         numba.set_num_threads(nmax)
@@ -62,10 +55,8 @@ def main(argv=None):
         wall = time.perf_counter() - t0
         print(f"production rfp case alpha_z(0, pi/2): {r.alpha_z / 1e6:.4f} N/cm^3, {wall:.1f} s "
               f"({r.metadata['n_points']} points, {r.metadata['steps']} steps)")
-        figures.append({"name": "rfp_production_case_wall_time", "value": wall, "unit": "s",
-                        "threads": nmax, "machine": machine()})
-    for f in figures:
-        print(json.dumps(f))
+        report.add("rfp production case wall time", wall, "s", nmax)
+    report.finish()
 
 
 if __name__ == "__main__":
