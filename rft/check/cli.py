@@ -191,8 +191,11 @@ def _cmd_scaling(args) -> int:
     if args.report:
         from rft.check.report import write_report
 
-        paths = write_report({}, args.report, title="Garden-hoe scaling",
-                             notes=_settings_note(args), extra={"scaling": scaling})
+        note = (f"Granular hoe: table {args.table}, dx = {args.dx} m, L = {args.sizes} m, "
+                "thickness and travel proportional to L (2.5 dx at the smallest L; travel "
+                "0.25 L), the solver's default bed margin; viscous: the Stokes study's results.")
+        paths = write_report({}, args.report, title="Garden-hoe scaling", notes=note,
+                             extra={"scaling": scaling})
         print(f"wrote {paths['markdown']}, {paths['json']} and {len(paths['plots'])} plots")
     return 0
 

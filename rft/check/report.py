@@ -278,7 +278,8 @@ def _scaling_plot(scaling, out):
         ax.loglog(sizes, force / force[-1], "o-", label=f"{medium}: exponent {s['exponent']:.2f}")
     ax.set_xlabel("plate size L (m)")
     ax.set_ylabel("force / force at largest L")
-    ax.set_title("garden hoe: granular ~ L^2, viscous ~ L (per width)")
+    ax.set_title("garden hoe: granular (per width, plane strain) ~ L^2, viscous (square) ~ L",
+                 fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
     path = out / "scaling.png"

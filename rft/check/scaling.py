@@ -60,22 +60,26 @@ def viscous_hoe_scaling(results_file=None) -> dict:
     }
 
 
-def garden_hoe_scaling(sizes, *, dx=0.004, thickness=None, backend=None, threads=None,
+def garden_hoe_scaling(sizes, *, dx=0.004, thickness_ratio=None, backend=None, threads=None,
                        travel_fraction=0.25) -> dict:
     """Granular hoe force per width against L (MPM and, with a backend, RFT) and the viscous
     results of the Stokes study.
 
+    The hoes are geometrically similar (thickness and travel proportional to L) on one grid
+    spacing ``dx``, so only the grid resolution dx / L changes with L besides the size.
+
     Parameters
     ----------
     sizes : sequence of float
-        Plate lengths L (m), at a fixed grid spacing ``dx``.
+        Plate lengths L (m).
     dx : float
-    thickness : float, optional
-        Plate thickness; default 2.5 dx.
+    thickness_ratio : float, optional
+        Thickness / L; default 2.5 dx / min(sizes) (the solver's 2.5-cell plates at the
+        smallest L).
     backend : rft.Backend, optional
         RFT law for the plane-strain prediction.
     travel_fraction : float
-        Distance pushed, as a fraction of the largest L.
+        Distance pushed, as a fraction of L.
 
     Returns
     -------
@@ -85,15 +89,17 @@ def garden_hoe_scaling(sizes, *, dx=0.004, thickness=None, backend=None, threads
     from rft.check.checker import check_case
     from rft.check.media import GranularMedium
 
-    thickness = 2.5 * dx if thickness is None else thickness
-    medium = GranularMedium(dx=dx, travel=travel_fraction * max(sizes), backend=backend,
-                            threads=threads)
-    results = [check_case(hoe_case(L, thickness), medium) for L in sizes]
+    ratio = 2.5 * dx / min(sizes) if thickness_ratio is None else thickness_ratio
+    results = []
+    for length in sizes:
+        medium = GranularMedium(dx=dx, travel=travel_fraction * length, backend=backend,
+                                threads=threads)
+        results.append(check_case(hoe_case(length, ratio * length), medium))
     direct = [float(np.linalg.norm(r.force)) for r in results]
     out = {"granular (plane strain, MPM)": {
         "sizes_m": list(sizes), "force": direct, "unit": "N/m",
         "exponent": fit_exponent(sizes, direct), "expected": "2",
-        "dx_m": dx, "thickness_m": thickness,
+        "dx_m": dx, "thickness_over_length": ratio, "travel_over_length": travel_fraction,
         "forces_xz": [r.force.tolist() for r in results]}}
     if backend is not None:
         rft = [float(np.linalg.norm(r.rft.force)) for r in results]

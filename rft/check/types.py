@@ -199,8 +199,17 @@ class CaseResult:
         """``|F - F_RFT| / |F|`` (None without an RFT prediction)."""
         return None if self.rft is None else relative_error(self.rft.force, self.force)
 
-    def as_dict(self) -> dict:
-        """Every number of the case, JSON-ready."""
+    def as_dict(self, elements: bool | None = None) -> dict:
+        """Every number of the case, JSON-ready.
+
+        Parameters
+        ----------
+        elements : bool, optional
+            Include the RFT per-element data; default only for plane-strain cases (a 3D
+            mesh's faces would make the file large, and they can be recomputed).
+        """
+        if elements is None:
+            elements = self.motion.dimension == 2
         out = {
             "name": self.name, "medium": self.medium, "parameters": self.parameters,
             "motion": self.motion.as_dict(), "part_names": self.part_names,
@@ -221,8 +230,10 @@ class CaseResult:
                 "rft_force": self.rft.force.tolist(), "rft_error": self.rft_error,
                 "rft_part_forces": self.rft.part_forces.tolist(),
                 "shadowed_fraction": self.rft.shadowed_fraction.tolist(),
-                "rft_elements": _jsonable(self.rft.elements), "rft_meta": _jsonable(self.rft.meta),
+                "rft_meta": _jsonable(self.rft.meta),
             })
+            if elements:
+                out["rft_elements"] = _jsonable(self.rft.elements)
         return out
 
 
@@ -242,7 +253,8 @@ def case_result_from_dict(data: dict) -> CaseResult:
     rft = None
     if "rft_force" in data:
         rft = RFTPrediction(a(data["rft_force"], float), a(data["rft_part_forces"], float),
-                            _arrays(data["rft_elements"]), a(data["shadowed_fraction"], float),
+                            _arrays(data.get("rft_elements", {})),
+                            a(data["shadowed_fraction"], float),
                             data.get("rft_meta", {}))
     return CaseResult(data["name"], data["medium"], motion, list(data["part_names"]), whole,
                       alone, rft, bool(data["all_leading"]), dict(data["parameters"]))

@@ -1,10 +1,12 @@
-"""Plane-strain granular V: superposition error against the wings' thickness-to-length ratio.
+"""Plane-strain granular V: superposition error against wing thickness / length and travel.
 
 The plates of the reduced-resolution runs are 2.5 cells thick (the solver needs at least two
 cells to keep a plate's faces apart), so a wing of 12 cells is 0.21 of its length thick, and a
 wing moving alone exposes the thick end that is buried at the crease in the whole V. This
 study holds the grid fixed and lengthens the wings (more cells per wing, thinner relative to
-their length) for one orientation, to see how much of the superposition error is that end.
+their length) for one orientation, to see how much of the superposition error is that end;
+``--travel-cells`` sets how far the body moves (a larger body mobilises its resistance over a
+longer travel, so a short travel favours the parts alone).
 
 Run::
 
@@ -38,7 +40,7 @@ def thickness_sweep(cells, phi_deg=0.0, v_angle_deg=135.0, dx=0.0381 / 6, depth_
         case = cases.plane_v(v_angle_deg, phi_deg, length=length, thickness=thickness,
                              depth=depth_per_length * length)
         r = check_case(case, medium, rft=False)
-        rows.append({"cells": n, "length_m": length, "thickness_over_length": thickness / length,
+        rows.append({"cells": n, "length_m": length, "travel_m": travel_cells * dx, "thickness_over_length": thickness / length,
                      "depth_m": depth_per_length * length, "phi_deg": phi_deg,
                      "superposition_error": r.superposition_error, "force": r.force.tolist(),
                      "force_parts": r.force_parts.tolist(),
@@ -54,9 +56,12 @@ def main(argv=None):
     parser.add_argument("--cells", default="12,18", help="wing lengths in cells")
     parser.add_argument("--phi", type=float, default=0.0)
     parser.add_argument("--dx", type=float, default=0.0381 / 6)
+    parser.add_argument("--travel-cells", type=float, default=2.4,
+                        help="travel in cells (2.4: the 0.015 m of the reduced sweep)")
     parser.add_argument("--out", default=None)
     args = parser.parse_args(argv)
-    rows = thickness_sweep([int(c) for c in args.cells.split(",")], args.phi, dx=args.dx)
+    rows = thickness_sweep([int(c) for c in args.cells.split(",")], args.phi, dx=args.dx,
+                           travel_cells=args.travel_cells)
     if args.out:
         with open(args.out, "w") as handle:
             json.dump(rows, handle, indent=1)
