@@ -55,14 +55,14 @@ class GranularMedium:
         Grid spacing (m). Use the table's (its plate length / cells per length) so that
         simulation and RFT see the same resolution.
     travel : float
-        Distance the body moves (m); forces are averaged over the last ``1 - window_start``
-        of it.
-    speed : float
-        Magnitude of the body's velocity is taken from the motion; this only checks it is
-        quasi-static (kept for the record).
+        Distance the body moves (m), at the motion's speed after the solver's velocity ramp.
+    window_start : float
+        Forces are averaged from this fraction of the travel (plus half the ramp) to the end.
     margin : float
         Grains around the body on every side, as a multiple of its extent (room for the
-        failure zones).
+        failure zones). Parts alone run in the whole body's bed.
+    ppc : int
+        Material points per cell per direction.
     table : str or path-like, optional
         RFP table for the RFT prediction (``rft.get_backend("table", path=table)``).
     backend : rft.Backend, optional
@@ -70,7 +70,10 @@ class GranularMedium:
     perimeter_bins : int
         Bins of the perimeter traction derived from the grid (0: none).
     threads : int, optional
-        Numba threads of each simulation.
+        Numba threads of each simulation (with ``NUMBA_NUM_THREADS=1`` small cases run far
+        faster on a busy machine).
+    record_every : int
+        Steps per recorded force sample.
     """
 
     material: object = None

@@ -92,8 +92,8 @@ def outline_segments(shapes, element_length=None):
     Returns
     -------
     start, end : (n, 2) float
-        Segment end points, counter-clockwise around each primitive (outward normal on the
-        right of start -> end... i.e. ``(dz, -dx)`` normalised).
+        Segment end points, counter-clockwise around each primitive, so the outward normal
+        is ``(dz, -dx)`` of ``end - start``, normalised.
     part : (n,) int
         Index of the shape each segment belongs to.
     """
