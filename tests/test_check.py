@@ -252,8 +252,10 @@ def _rft_only_result(case, backend):
 
     p = plane_strain_rft([q.geometry for q in case.parts], case.motion, backend)
     sim = SimulatedForces(p.part_forces, np.zeros_like(p.part_forces), case.motion.position)
-    return CaseResult(case.name, "granular", case.motion, ["body"], sim, [sim], p, True,
-                      case.parameters)
+    alone = [SimulatedForces(f[None], np.zeros((1, 2)), case.motion.position)
+             for f in p.part_forces]
+    return CaseResult(case.name, "granular", case.motion, [q.name for q in case.parts], sim,
+                      alone, p, True, case.parameters)
 
 
 def test_summary_with_and_without_grey_cases(viscous):
@@ -312,3 +314,18 @@ def test_granular_3d_medium_interface_with_a_stand_in_solver(li2013):
     assert lead.all_leading and lead.superposition_error < 1e-9 and lead.rft_error < 1e-9
     grey = check_case(cases.v_3d(135.0, 90.0, n=2, depth=0.5), medium)
     assert not grey.all_leading and grey.superposition_error > 0.05
+
+
+def test_rescore_rft_keeps_simulations_and_changes_rft(tmp_path, li2013):
+    from rft.check.report import write_report
+    from rft.check.studies.rescore_rft import rescore
+
+    case = cases.plane_v(135.0, 30.0)
+    result = _rft_only_result(case, li2013)
+    write_report({"V 135 deg": {"granular": [result]}}, tmp_path, plots=False)
+    double = rft.get_backend("li2013", zeta=2 * ZETA)
+    sections, _ = rescore(tmp_path / "results.json", double)
+    again = sections["V 135 deg"]["granular"][0]
+    assert np.allclose(again.force, result.force)
+    assert np.allclose(again.rft.force, 2 * result.rft.force)
+    assert again.rft_error == pytest.approx(1.0)

@@ -240,7 +240,7 @@ def _perimeter_plot(result, out):
     ax.set_ylim(centre[1] - lim, centre[1] + lim)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("z (m)")
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="best")
     ax.set_title(f"{result.name}: traction on the perimeter", fontsize=10)
 
     s = np.asarray(e["s"])
