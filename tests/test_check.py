@@ -329,3 +329,20 @@ def test_rescore_rft_keeps_simulations_and_changes_rft(tmp_path, li2013):
     assert np.allclose(again.force, result.force)
     assert np.allclose(again.rft.force, 2 * result.rft.force)
     assert again.rft_error == pytest.approx(1.0)
+
+
+def test_speed_extrapolation_combines_two_runs():
+    """F0 = 2 F(V/2) - F(V), with a stand-in for the MPM run."""
+    from rft.check.types import SimulatedForces
+
+    class Linear(GranularMedium):
+        def _simulate_at(self, parts, motion, reference):
+            speed = float(np.linalg.norm(motion.velocity))
+            f = np.array([[1.0 + speed, 2.0 - speed]])
+            return SimulatedForces(f, 0.1 * np.ones((1, 2)), motion.position,
+                                   meta={"speed": speed})
+
+    out = Linear(extrapolate_speed=True).simulate([], Motion((0.0, -0.1), (0.2, 0.0)))
+    assert np.allclose(out.part_forces, [[1.0, 2.0]])
+    assert np.allclose(out.stderr, np.hypot(0.2, 0.1))
+    assert out.meta["speed"] == 0.0

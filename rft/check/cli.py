@@ -82,7 +82,8 @@ def granular_medium(args):
         material = Material(mu_c=float(medium["mu_c"]), rho_c=float(medium["rho_c"]))
     return GranularMedium(material=material, dx=args.dx, travel=args.travel,
                           margin=args.margin, backend=_granular_backend(args),
-                          perimeter_bins=args.perimeter_bins, threads=args.threads)
+                          perimeter_bins=args.perimeter_bins, threads=args.threads,
+                          extrapolate_speed=args.extrapolate_speed)
 
 
 def viscous_medium(args):
@@ -157,7 +158,7 @@ def _fmt(value):
     return "-" if value is None else f"{100 * value:.1f} %"
 
 
-GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "travel", "margin", "length", "thickness",
+GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "travel", "margin", "extrapolate_speed", "length", "thickness",
                  "depth", "radius", "perimeter_bins", "phi_step", "directions", "sizes")
 VISCOUS_KEYS = ("n", "eta", "viscous_depth", "unbounded", "alignment", "patch_side",
                 "phi_step")
@@ -232,6 +233,8 @@ def _add_granular(parser):
     g.add_argument("--threads", type=int, default=None, help="numba threads per simulation")
     g.add_argument("--margin", type=float, default=1.0,
                    help="grains around the body, in body extents")
+    g.add_argument("--extrapolate-speed", action="store_true",
+                   help="forces extrapolated to zero speed from V and V/2 (as production tables)")
     return g
 
 

@@ -69,6 +69,10 @@ class GranularMedium:
         Or any backend directly.
     perimeter_bins : int
         Bins of the perimeter traction derived from the grid (0: none).
+    extrapolate_speed : bool
+        Extrapolate forces to zero speed from two runs (the motion's speed and half of it);
+        use it with tables made the same way (``rfp(..., extrapolate_speed=True)``, the
+        production preset's default).
     threads : int, optional
         Numba threads of each simulation (with ``NUMBA_NUM_THREADS=1`` small cases run far
         faster on a busy machine).
@@ -86,6 +90,7 @@ class GranularMedium:
     backend: object = None
     perimeter_bins: int = 0
     threads: int | None = None
+    extrapolate_speed: bool = False
     record_every: int = 10
     name: str = "granular"
     dimension: int = 2
@@ -123,7 +128,31 @@ class GranularMedium:
         return bed, np.array([x0 - motion.position[0], height])
 
     def simulate(self, parts, motion, reference=None):
-        """Direct MPM simulation of the parts moving together; forces in N/m (grains on parts)."""
+        """Direct MPM simulation of the parts moving together; forces in N/m (grains on parts).
+
+        With ``extrapolate_speed`` the forces are extrapolated to zero speed from the motion's
+        speed and half of it, ``F0 = 2 F(V/2) - F(V)``, as ``solvers.plasticity.rfp`` does for
+        tables (the elastic device makes forces grow with speed, see solvers/plasticity/NOTES.md).
+        """
+        if not self.extrapolate_speed:
+            return self._simulate_at(parts, motion, reference)
+        fast = self._simulate_at(parts, motion, reference)
+        slow = self._simulate_at(parts, Motion(motion.position, 0.5 * motion.velocity,
+                                               motion.orientation, 0.5 * motion.angular_velocity),
+                                 reference)
+        meta = dict(fast.meta, extrapolated_from_speeds=[0.5 * fast.meta["speed"],
+                                                         fast.meta["speed"]], speed=0.0)
+        perimeter = fast.perimeter
+        if perimeter is not None and slow.perimeter is not None:
+            perimeter = dict(perimeter, traction=2 * slow.perimeter["traction"]
+                             - fast.perimeter["traction"],
+                             force=2 * slow.perimeter["force"] - fast.perimeter["force"])
+        return SimulatedForces(part_forces=2 * slow.part_forces - fast.part_forces,
+                               stderr=np.hypot(2 * slow.stderr, fast.stderr),
+                               position=fast.position, perimeter=perimeter, meta=meta)
+
+    def _simulate_at(self, parts, motion, reference):
+        """One MPM run at the motion's speed."""
         from solvers.plasticity import Intruder, Simulation, Union
 
         shapes = [_named(p) for p in parts]
