@@ -101,7 +101,9 @@ def test_ctrl_c_then_same_command_resumes(tmp_path):
     command again finishes the table."""
     pytest.importorskip("dask.distributed")
     out = tmp_path / "t.h5"
-    args = generate_args(out, "-s", "delay=0.1")
+    # 35 cases of 0.4 s on 2 workers: ~7 s, so that the interrupt lands mid-job even on a
+    # loaded machine (with 0.1 s the job sometimes finished before the signal was sent)
+    args = generate_args(out, "-s", "delay=0.4")
     code = f"import sys; from rft.tables.cli import main; sys.exit(main({args!r}))"
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=TESTS.parent,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
@@ -111,7 +113,7 @@ def test_ctrl_c_then_same_command_resumes(tmp_path):
             assert time.monotonic() < deadline, "the job did not get going"
             if out.exists():
                 try:
-                    if read_table(out).counts["done"] >= 6:
+                    if read_table(out).counts["done"] >= 4:
                         break
                 except ValueError:
                     pass  # file being created
@@ -125,6 +127,6 @@ def test_ctrl_c_then_same_command_resumes(tmp_path):
     assert "run the same command again to resume" in err.decode()
     t = read_table(out)
     done = np.argwhere(t.status == DONE)
-    assert 6 <= len(done) < 35
+    assert 4 <= len(done) < 35
     assert main(args) == 0
     np.testing.assert_array_equal(read_table(out, require_complete=True).alpha, expected(out))
