@@ -155,7 +155,7 @@ import sys
 from _sweep_cases import logged_case
 from solvers.sweep import generate
 generate(sys.argv[1], mu_c=0.38, rho_c=1638.0, beta_step=30, gamma_step=30,
-         settings={"delay": 0.1}, case_function=logged_case, workers=2, processes=True,
+         settings={"delay": 0.2}, case_function=logged_case, workers=2, processes=True,
          progress=False)
 """
 
@@ -193,7 +193,7 @@ def test_kill_9_with_worker_processes_then_resume(tmp_path, monkeypatch):
         np.testing.assert_array_equal(t.alpha[i, j], expected[i, j])
     log.unlink()
     monkeypatch.setenv("RFT_TEST_CASE_LOG", str(log))
-    report = generate(out, **{**JOB, "settings": {"delay": 0.1}})
+    report = generate(out, **{**JOB, "settings": {"delay": 0.2}})
     assert report.complete and report.ran == 49 - len(done)
     degrees = [round(math.degrees(b)) for b in t.beta]
     ran = [(degrees.index(b), degrees.index(g)) for b, g in _lines(log, "start")]
