@@ -51,6 +51,9 @@ def shadowed(body, face, rotations, velocities, engine: str = "auto") -> np.ndar
     # take every hit and keep those ahead of the origin on another face
     hit_face, hit_ray, locations = intersector.intersects_id(
         origins, directions, multiple_hits=True, return_locations=True)
+    # with no hit at all trimesh returns flat empty arrays: give them their row shapes
+    hit_face, hit_ray = np.asarray(hit_face, dtype=np.int64), np.asarray(hit_ray, dtype=np.int64)
+    locations = np.asarray(locations, dtype=np.float64).reshape(-1, 3)
     distance = np.einsum("ij,ij->i", locations - origins[hit_ray], directions[hit_ray])
     ahead = (distance > 0.0) & (hit_face != face[hit_ray])
     hidden = np.zeros(len(face), dtype=bool)

@@ -598,3 +598,21 @@ def test_misbehaving_backends(small_body):
         rft.wrench(small_body, WrongShape(), **GOOD)
     with pytest.raises(ValueError, match="non-finite force or torque"):
         rft.wrench(small_body, NotFinite(), **GOOD)
+
+
+@pytest.mark.parametrize("engine", ["numpy", "embree"])
+def test_occlusion_with_no_ray_hitting_anything(engine):
+    """An open square plate pushed broadside shadows nothing: its one leading face's rays miss
+    (trimesh's numpy rays then return flat empty arrays, which once broke the shadow test)."""
+    if engine == "embree":
+        pytest.importorskip("embreex")
+    corners = np.array([[0, -0.5, 0], [1, -0.5, 0], [1, 0.5, 0], [0, 0.5, 0]], dtype=float)
+    sheet = trimesh.Trimesh(corners, [[0, 1, 2], [0, 2, 3]], process=False)
+    with pytest.warns(UserWarning):  # open mesh
+        body = rft.Body(sheet, fix_normals=False)
+    kwargs = dict(position=(0, 0, -0.1), rotation=None, velocity=(0.0, 0.0, 0.01))
+    plain = rft.wrench(body, PlateLaw(), **kwargs)
+    shaded = rft.wrench(body, PlateLaw(), occlusion=engine, details=True, **kwargs)
+    assert not shaded.occluded.any()
+    assert plain.force[2] == pytest.approx(-ZETA * 1.0 * 0.1)  # alpha = -zeta n, n = +z, A = 1
+    assert np.array_equal(shaded.force, plain.force)

@@ -163,16 +163,7 @@ def _wrench(body, backend, motion, occlusion):
                 velocity=to_3d(motion.velocity),
                 angular_velocity=angular_velocity_3d(motion.angular_velocity), surface=0.0,
                 details=True)
-    if not occlusion:
-        return rft.wrench(body, backend, **pose)
-    try:
-        return rft.wrench(body, backend, occlusion=True, **pose)
-    except ValueError as err:
-        # rft.occlusion with trimesh's numpy rays fails when no ray hits anything (empty
-        # locations of shape (0,)); then nothing is shadowed. One pose is one engine chunk.
-        if "broadcast" not in str(err):
-            raise
-        return rft.wrench(body, backend, **pose)
+    return rft.wrench(body, backend, occlusion=bool(occlusion), **pose)
 
 
 def _segment_sums(per_face, n_segments):
