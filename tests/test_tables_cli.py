@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -24,6 +25,11 @@ def generate_args(out, *extra):
     return ["generate", "--out", str(out), "--mu", "0.38", "--rho-c", "1638", "--beta-step",
             "30", "--gamma-step", "45", "--case-function", SYNTHETIC, "--threads",
             "--workers", "2", "--no-progress", *extra]
+
+
+def _ends(log):
+    """Cases finished so far, from the case log."""
+    return log.read_text().count("end ") if log.exists() else 0
 
 
 def expected(out):
@@ -100,24 +106,24 @@ def test_ctrl_c_then_same_command_resumes(tmp_path):
     """SIGINT (Ctrl-C) to a running ``rft tables generate``: exit 130, file intact, and the same
     command again finishes the table."""
     pytest.importorskip("dask.distributed")
-    out = tmp_path / "t.h5"
-    # 35 cases of 0.4 s on 2 workers: ~7 s, so that the interrupt lands mid-job even on a
-    # loaded machine (with 0.1 s the job sometimes finished before the signal was sent)
-    args = generate_args(out, "-s", "delay=0.4")
-    code = f"import sys; from rft.tables.cli import main; sys.exit(main({args!r}))"
-    proc = subprocess.Popen([sys.executable, "-c", code], cwd=TESTS.parent,
+    out, log = tmp_path / "t.h5", tmp_path / "calls.log"
+    # The cases log their ends to a file (tests/_sweep_cases.py): the test waits on that log, not
+    # on reading the HDF5 file the job is writing, and interrupts after a few cases of ~35.
+    args = [a if a != SYNTHETIC else "_sweep_cases:logged_case"
+            for a in generate_args(out, "-s", "delay=0.2")]
+    # a default SIGINT handler, whatever the test process inherited (an ignored SIGINT would be)
+    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            f"from rft.tables.cli import main; sys.exit(main({args!r}))")
+    env = {**os.environ, "RFT_TEST_CASE_LOG": str(log),
+           "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.Popen([sys.executable, "-c", code], cwd=TESTS.parent, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + 60
-        while proc.poll() is None:
+        while proc.poll() is None and _ends(log) < 4:
             assert time.monotonic() < deadline, "the job did not get going"
-            if out.exists():
-                try:
-                    if read_table(out).counts["done"] >= 4:
-                        break
-                except ValueError:
-                    pass  # file being created
-            time.sleep(0.05)
+            time.sleep(0.02)
+        assert proc.poll() is None, "the job ended before it could be interrupted"
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:
@@ -126,7 +132,7 @@ def test_ctrl_c_then_same_command_resumes(tmp_path):
     assert proc.returncode == 130, err.decode()[-2000:]
     assert "run the same command again to resume" in err.decode()
     t = read_table(out)
-    done = np.argwhere(t.status == DONE)
-    assert 4 <= len(done) < 35
+    # cases that ended in the workers may not have reached the file yet: they rerun on resume
+    assert len(np.argwhere(t.status == DONE)) < 35
     assert main(args) == 0
     np.testing.assert_array_equal(read_table(out, require_complete=True).alpha, expected(out))
