@@ -341,6 +341,7 @@ class TableBackend(Backend):
                              f"{self._path} has {table.counts['pending']} pending and "
                              f"{table.counts['failed']} failed cases; use method='linear'")
         self.table = table
+        self._complete = table.complete  # checked once: alpha() is a hot path
         self.medium = (f"mu_c = {table.medium['mu_c']:g}, rho_c = {table.medium['rho_c']:g} "
                        f"kg/m^3 (table {table.path})")
         self._beta = np.ascontiguousarray(table.beta)
@@ -375,7 +376,7 @@ class TableBackend(Backend):
         """
         kernel = _alpha_cubic if self._method == "cubic" else _alpha_linear
         alpha = evaluate(kernel, normals, velocities, *self._args())
-        if not self.table.complete:
+        if not self._complete:
             self._refuse_missing(np.isnan(alpha).any(axis=1), normals, velocities)
         return alpha
 
