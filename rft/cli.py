@@ -130,7 +130,8 @@ def build_parser() -> argparse.ArgumentParser:
     force.add_argument("mesh", help="mesh file (STL, OBJ, PLY, ...), body frame in metres")
     force.add_argument("--backend", default=None,
                        help="RFP backend name (see `rft backends`); default: the demo's law "
-                            "(rft3d for the seed's glass beads)")
+                            "for the seed's glass beads (the shipped table once complete, "
+                            "else rft3d)")
     force.add_argument("-p", "--param", action="append", metavar="KEY=VALUE",
                        help="backend parameter, repeatable (e.g. -p zeta=1e6)")
     force.add_argument("--position", nargs=3, type=float, required=True, metavar=("X", "Y", "Z"),

@@ -21,11 +21,23 @@ import numpy as np
 GLASS_BEADS = {"mu": 0.38, "rho_c": 1638.0}
 
 
-def default_backend():
-    """The shipped default law: 3D-RFT for the seed's glass beads."""
-    import rft
+#: The shipped table the demo prefers, once it is complete (see tables/README.md).
+SHIPPED_TABLE = "glass_beads_lp"
 
-    return rft.get_backend("rft3d", **GLASS_BEADS)
+
+def default_backend():
+    """The shipped default law for the seed's glass beads.
+
+    The plasticity solver's table ``glass_beads_lp`` when a complete one is shipped; until then
+    (a table job resumes over several sessions) the 3D-RFT fit for the same medium.
+    """
+    import rft
+    from rft.tables.schema import TableError
+
+    try:
+        return rft.get_backend("table", name=SHIPPED_TABLE)
+    except (FileNotFoundError, TableError):  # not shipped, or still incomplete
+        return rft.get_backend("rft3d", **GLASS_BEADS)
 
 
 def rotation_about_y(angle: np.ndarray) -> np.ndarray:
