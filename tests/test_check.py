@@ -123,8 +123,8 @@ def viscous():
 def test_viscous_one_part_has_zero_superposition_error(viscous):
     case = cases.viscous_v(135.0, 0.0, n=3)
     single = Case("one wing", case.parts[:1], case.motion)
-    result = check_case(single, viscous)
-    assert result.superposition_error == 0.0
+    result = check_case(single, viscous, rerun_single=True)  # a real second solve, alone
+    assert result.superposition_error <= 1e-12
 
 
 def test_viscous_far_apart_parts_add(viscous):
@@ -179,7 +179,7 @@ from solvers.plasticity import Circle
 medium = GranularMedium(dx=0.005, travel=0.005, margin=0.6, threads=1, perimeter_bins=16,
                         backend=rft.get_backend("li2013", zeta=%(zeta)r))
 one = check_case(Case("disc", [Part("disc", Circle(0.006))],
-                      Motion((0.0, -0.025), (0.2, 0.0))), medium)
+                      Motion((0.0, -0.025), (0.2, 0.0))), medium, rerun_single=True)
 medium.perimeter_bins = 0
 parts = [Part("left", Circle(0.006, centre=(-0.05, 0.0))),
          Part("right", Circle(0.006, centre=(0.05, 0.0)))]
@@ -206,7 +206,7 @@ def granular_runs():
 
 def test_granular_one_part_has_zero_superposition_error(granular_runs):
     one = granular_runs["one"]
-    assert one["superposition_error"] == 0.0
+    assert one["superposition_error"] <= 1e-12  # the disc simulated alone, again, in its bed
     assert one["force"][0] < 0  # drag opposes the motion
     assert one["rft_error"] is not None
 

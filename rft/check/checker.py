@@ -44,7 +44,7 @@ class Case:
     all_leading: bool | None = None
 
 
-def check_case(case, medium, *, rft=True, parts_alone=True) -> CaseResult:
+def check_case(case, medium, *, rft=True, parts_alone=True, rerun_single=False) -> CaseResult:
     """Run one case: (a) the whole body, (b) each part alone, (c) RFT.
 
     Parameters
@@ -55,7 +55,11 @@ def check_case(case, medium, *, rft=True, parts_alone=True) -> CaseResult:
     rft : bool
         Also compute the RFT prediction.
     parts_alone : bool
-        Run the parts alone (a one-part body reuses the whole: the part alone *is* the body).
+        Run the parts alone.
+    rerun_single : bool
+        Simulate a one-part body's part alone again instead of reusing the whole (the part alone
+        *is* the body, so the default saves a run; True checks that path and the solver's
+        determinism).
 
     Returns
     -------
@@ -65,8 +69,10 @@ def check_case(case, medium, *, rft=True, parts_alone=True) -> CaseResult:
         raise ValueError(f"case {case.name!r} is {case.motion.dimension}D, medium "
                          f"{medium.name!r} is {medium.dimension}D")
     whole = medium.simulate(case.parts, case.motion)
-    if len(case.parts) == 1 or not parts_alone:
-        alone = [whole] if len(case.parts) == 1 else []
+    if len(case.parts) == 1 and not rerun_single:
+        alone = [whole]
+    elif not parts_alone:
+        alone = []
     else:
         alone = [medium.simulate([p], case.motion, reference=whole) for p in case.parts]
     # RFT at the pose the simulated forces hold at (MPM: the window's mean position)
