@@ -163,8 +163,20 @@ def test_nan_in_done_case(table_file):
 def test_failed_case_holding_a_number(table_file):
     with h5py.File(table_file, "r+") as f:
         f["status"][0, 0] = FAILED
-    with pytest.raises(TableError, match="must be NaN"):
+    with pytest.raises(TableError, match="failed case must be NaN"):
         read_table(table_file)
+
+
+def test_recording_interrupted_before_the_status_byte(table_file):
+    """A job stopped between writing a case's numbers and its status leaves a pending case with
+    numbers: the file stays valid and the unconfirmed numbers read as NaN."""
+    with h5py.File(table_file, "r+") as f:
+        f["status"][2, 3] = PENDING
+        assert np.all(np.isfinite(f["alpha"][2, 3]))
+    t = read_table(table_file)
+    assert t.counts["pending"] == 1
+    assert np.all(np.isnan(t.alpha[2, 3])) and np.all(np.isnan(t.stderr[2, 3]))
+    assert np.all(np.isfinite(t.alpha[2, 4]))
 
 
 def test_bad_status_and_axes(table_file):

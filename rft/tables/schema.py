@@ -245,10 +245,13 @@ def _problems(t: RFPTable, require_complete: bool) -> list[str]:
     if not_finite.any():
         problems.append(f"done cases with NaN or infinite alpha at (beta, gamma) = "
                         f"{_where(t, not_finite)} deg")
-    numbers = ~done & ~unknown & np.any(~np.isnan(t.alpha), axis=-1)
+    # A pending case may hold numbers: a job stopped between writing a case's alpha and its
+    # status byte (written last, see the module docstring) leaves exactly that, and the reader
+    # masks them. A failed case is written as NaN in one go, so numbers there mean corruption.
+    numbers = failed & np.any(~np.isnan(t.alpha), axis=-1)
     if numbers.any():
-        problems.append(f"cases not done hold alpha values (a failed or pending case must be "
-                        f"NaN) at {_where(t, numbers)} deg")
+        problems.append(f"failed cases hold alpha values (a failed case must be NaN) at "
+                        f"{_where(t, numbers)} deg")
     for key, unit in (("mu_c", ""), ("rho_c", " kg/m^3"), ("g", " m/s^2")):
         value = t.medium.get(key)
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -629,10 +632,12 @@ def _read_open(f, path) -> RFPTable:
         raise TableError(f"{path}: component axis is {component}, expected ['x', 'z']")
     error = np.vectorize(_decode, otypes=[object])(data["error"]) if data["error"].size else \
         np.empty(data["error"].shape, dtype=object)
+    status = np.asarray(data["status"])
+    alpha, stderr = np.asarray(data["alpha"], float), np.asarray(data["stderr"], float)
+    # An interrupted recording leaves numbers in a pending case: not confirmed, so not data.
+    alpha[status == PENDING], stderr[status == PENDING] = np.nan, np.nan
     return RFPTable(beta=np.asarray(data["beta"], float), gamma=np.asarray(data["gamma"], float),
-                    alpha=np.asarray(data["alpha"], float),
-                    stderr=np.asarray(data["stderr"], float),
-                    status=np.asarray(data["status"]), error=error,
+                    alpha=alpha, stderr=stderr, status=status, error=error,
                     wall_time=np.asarray(data["wall_time"], float),
                     attempts=np.asarray(data["attempts"]),
                     medium={k: attrs[k] for k in ("mu_c", "rho_c", "g")},
