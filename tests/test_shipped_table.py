@@ -1,0 +1,128 @@
+"""The shipped glass-bead table against its README, its symmetries and a fresh recomputation.
+
+These tests read ``tables/glass_beads_lp.h5`` as committed (complete or not: only the cases marked
+done are used) and ``tables/README.md``.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rft.tables.cli import _settings, build_parser
+from rft.tables.schema import DONE, angle_grid, read_table
+from solvers.sweep.cases import plasticity_case, qualified_name, resolve_settings
+from solvers.sweep.job import _differences
+
+TABLES = Path(__file__).resolve().parents[1] / "tables"
+TABLE = TABLES / "glass_beads_lp.h5"
+
+
+@pytest.fixture(scope="module")
+def table():
+    return read_table(TABLE)
+
+
+@pytest.fixture(scope="module")
+def readme_section():
+    text = (TABLES / "README.md").read_text()
+    match = re.search(r"^## glass_beads_lp\.h5.*?(?=^## |\Z)", text, flags=re.S | re.M)
+    assert match, "tables/README.md has no section for glass_beads_lp.h5"
+    return match.group(0)
+
+
+def _readme_command(section):
+    """The ``rft tables generate`` command of the README section, as argv after ``tables``."""
+    block = re.search(r"^ {4,}(?:\S+=\S+ )*\S*rft tables (generate .*?)(?:\n\s*\n|\Z)", section,
+                      flags=re.S | re.M)
+    assert block, "no `rft tables generate` command in the README section"
+    return shlex.split(block.group(1).replace("\\\n", " "))
+
+
+def test_readme_command_resumes_this_file(table, readme_section):
+    """Rerunning the README's command would resume this very file: same medium, settings
+    (defaults filled in the way the job fills them), grid and case function."""
+    args = build_parser().parse_args(_readme_command(readme_section))
+    assert Path(args.out).name == TABLE.name
+    medium = {"mu_c": args.mu, "rho_c": args.rho_c, "g": args.g}
+    settings = resolve_settings(plasticity_case, _settings(args))
+    beta, gamma = angle_grid(args.beta_step, args.gamma_step)
+    assert _differences(table, medium, settings, qualified_name(plasticity_case), beta,
+                        gamma) == []
+
+
+def test_readme_settings_text_matches_the_file(table, readme_section):
+    s = table.settings
+    facts = {  # README phrase -> the recorded value it states
+        r"(\d+) cells per plate length": s["cells_per_length"],
+        r"plate ([\d.]+) cm": 100 * s["length"],
+        r"at ([\d.]+) cm centre depth": 100 * s["depth"],
+        r"contact, ([\d.]+) m/s": s["speed"],
+        r"travel ([\d.]+) L": s["travel"],
+        r"mu_c = ([\d.]+)": table.medium["mu_c"],
+        r"rho_c = ([\d.]+) kg/m\^3": table.medium["rho_c"],
+        r"(\d+) x \d+ = \d+ cases": table.beta.size,
+    }
+    for phrase, value in facts.items():
+        found = re.search(phrase.replace(" ", r"\s+"), readme_section)  # lines wrap anywhere
+        assert found, f"README section does not state {phrase!r}"
+        assert float(found.group(1)) == pytest.approx(value, rel=1e-9), phrase
+    assert s["preset"] in readme_section and table.attrs["case_function"]
+
+
+def test_readme_wall_time_matches_the_file(table, readme_section):
+    """The README's seconds per case agree with the wall times the file recorded (within 25 %:
+    the machine is shared, so case times vary)."""
+    found = re.search(r"about (\d+) s a case", readme_section)
+    assert found, "README section does not give the seconds per case"
+    done = table.status == DONE
+    assert np.nanmean(table.wall_time[done]) == pytest.approx(float(found.group(1)), rel=0.25)
+
+
+def _done(table, beta_deg, gamma_deg):
+    i = int(np.argmin(abs(np.degrees(table.beta) - beta_deg)))
+    j = int(np.argmin(abs(np.degrees(table.gamma) - gamma_deg)))
+    if table.status[i, j] != DONE:
+        pytest.skip(f"case ({beta_deg}, {gamma_deg}) deg not computed yet")
+    return table.alpha[i, j], table.stderr[i, j]
+
+
+def test_vertical_plate_at_plus_and_minus_90_is_one_case(table):
+    """beta = -90 and +90 deg are the same plate: the solver must give the same numbers."""
+    pairs = 0
+    for g in np.degrees(table.gamma):
+        i, j = 0, int(np.argmin(abs(np.degrees(table.gamma) - g)))
+        if table.status[i, j] == DONE and table.status[-1, j] == DONE:
+            np.testing.assert_allclose(table.alpha[0, j], table.alpha[-1, j], rtol=1e-9)
+            pairs += 1
+    assert pairs >= 2
+
+
+@pytest.mark.parametrize("beta_deg, gamma_deg", [(30, 90), (30, -90)])
+def test_mirror_symmetry_for_vertical_motion(table, beta_deg, gamma_deg):
+    """Mirroring x -> -x maps (beta, +-90 deg) to (-beta, +-90 deg) with alpha_x -> -alpha_x:
+    the table obeys it within 3 combined standard errors (the grid is not mirror symmetric)."""
+    a, sa = _done(table, beta_deg, gamma_deg)
+    b, sb = _done(table, -beta_deg, gamma_deg)
+    bound = 3 * np.hypot(sa, sb)
+    assert abs(a[0] + b[0]) <= bound[0]
+    assert abs(a[1] - b[1]) <= bound[1]
+
+
+def test_recompute_an_entry_at_reduced_settings(table):
+    """One entry recomputed from scratch with the 'quick' preset (8 instead of 12 cells per length,
+    travel 0.4 L), same medium, plate and zero-speed extrapolation, by the table's own case
+    function. The bound, 20 % of |alpha|, is set by the convergence study: alpha is first order in
+    dx and moves by ~12 % from 8 to 12 cells (solvers/plasticity/NOTES.md). The vertical plate
+    moving sideways is chosen because it is the case furthest from the bound when this was written
+    (13 % in |alpha|; (30, 90) deg gave 9 %)."""
+    stored, _ = _done(table, -90, 0)
+    settings = dict(table.settings, preset="quick", cells_per_length=8, travel=0.4,
+                    extrapolate_speed=True)
+    result = plasticity_case(np.radians(-90.0), 0.0, **table.medium, **settings)
+    fresh = np.array([result.alpha_x, result.alpha_z])
+    assert np.linalg.norm(fresh - stored) <= 0.20 * np.linalg.norm(stored)
