@@ -110,6 +110,31 @@ def _cmd_fit(args) -> int:
     return 0
 
 
+def _cmd_compare(args) -> int:
+    from rft.tables.compare import compare_with_li
+
+    c = compare_with_li(args.file)
+    if args.json:
+        print(json.dumps(c.to_dict()))
+        return 0
+    print(f"{args.file} against the Li 2013 generic fit ({c.n_points} done cases)")
+    print(f"  zeta = alpha_z(0, 90 deg) = {c.zeta:.5g} N/m^3 = {c.zeta / 1e6:.4g} N/cm^3 "
+          f"({c.zeta_source})")
+    for name in ("x", "z"):
+        print(f"  alpha_{name}/zeta - Li: rms {c.rms[name]:.3f}, max {c.max_abs[name]:.3f}; "
+              f"opposite signs (|value| > {c.sign_tolerance}) at {len(c.sign_differs[name])} "
+              f"cases" + (": " + " ".join(f"({b:g},{g:g})" for b, g in c.sign_differs[name])
+                          if c.sign_differs[name] else ""))
+    print("  zero crossings along gamma (deg), table | Li:")
+    for name in ("x", "z"):
+        for beta, mine, li in c.crossings[name]:
+            if mine or li:
+                print(f"    alpha_{name} beta {beta:6.1f}: "
+                      f"{' '.join(f'{x:6.1f}' for x in mine) or '-':>20s} | "
+                      f"{' '.join(f'{x:6.1f}' for x in li) or '-'}")
+    return 0
+
+
 def _cmd_plot(args) -> int:
     from rft.tables.plot import plot_table
 
@@ -173,6 +198,11 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("file")
     fit.add_argument("--json", action="store_true", help="print JSON")
     fit.set_defaults(func=_cmd_fit)
+
+    compare = sub.add_parser("compare", help="RMS and zero contours against the Li generic fit")
+    compare.add_argument("file")
+    compare.add_argument("--json", action="store_true", help="print JSON")
+    compare.set_defaults(func=_cmd_compare)
 
     plot = sub.add_parser("plot", help="alpha_x, alpha_z maps beside the Li generic fit")
     plot.add_argument("file")
