@@ -87,7 +87,7 @@ def check_case(case, medium, *, rft=True, parts_alone=True, rerun_single=False) 
                       rft=prediction, all_leading=leading, parameters=dict(case.parameters))
 
 
-def check_sweep(cases, medium, *, rft=True, progress=None) -> list:
+def check_sweep(cases, medium, *, rft=True, progress=None, journal=None) -> list:
     """:func:`check_case` over a list of cases.
 
     Parameters
@@ -95,15 +95,23 @@ def check_sweep(cases, medium, *, rft=True, progress=None) -> list:
     cases : iterable of Case
     medium : Medium
     progress : callable, optional
-        Called as ``progress(result)`` after each case.
+        Called as ``progress(result)`` after each case (resumed ones included).
+    journal : rft.check.journal.Journal, optional
+        Cases it holds (same settings) are taken from it instead of run; each case run is
+        appended to it as soon as it finishes, so an interrupted sweep loses nothing.
 
     Returns
     -------
     list of CaseResult
     """
+    done = journal.load() if journal is not None else {}
     results = []
     for case in cases:
-        result = check_case(case, medium, rft=rft)
+        result = done.get((medium.name, case.name))
+        if result is None:
+            result = check_case(case, medium, rft=rft)
+            if journal is not None:
+                journal.append(result)
         results.append(result)
         if progress is not None:
             progress(result)

@@ -134,7 +134,8 @@ def _cmd_run(args) -> int:
             case_list = build_cases(shape, name, args)
             if not case_list:
                 continue
-            results = check_sweep(case_list, media[name](args), progress=_print_result)
+            results = check_sweep(case_list, media[name](args), progress=_print_result,
+                                  journal=_journal(args, name))
             sections.setdefault(GROUP_NAMES[shape], {})[name] = results
     for group, by_medium in sections.items():
         for name, results in by_medium.items():
@@ -152,6 +153,28 @@ def _cmd_run(args) -> int:
             json.dump({g: {m: [r.as_dict() for r in rs] for m, rs in by.items()}
                        for g, by in sections.items()}, handle)
     return 0
+
+
+# Settings that do not change a case's numbers: which cases a sweep holds, and how it runs.
+_NOT_RESULT_KEYS = ("phi_step", "directions", "sizes")
+
+
+def _journal(args, medium):
+    """The run's journal for ``medium`` (None without --journal or --report)."""
+    path = args.journal or (f"{args.report}/cases.jsonl" if args.report else None)
+    if path is None:
+        return None
+    from rft.check.journal import Journal
+
+    keys = GRANULAR_KEYS if medium == "granular" else VISCOUS_KEYS
+    values = vars(args)
+    settings = {"medium": medium,
+                **{k: values[k] for k in keys if k in values and k not in _NOT_RESULT_KEYS}}
+    if medium == "granular" and args.table:
+        from rft.tables.schema import read_table
+
+        settings["table_modified"] = read_table(args.table).attrs.get("modified")
+    return Journal(path, settings)
 
 
 def _fmt(value):
@@ -250,6 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="motion directions of circle and diamond (deg from +x, -90 = down)")
     run.add_argument("--report", help="folder for report.md, results.json and plots")
     run.add_argument("--json", help="also write every case to this JSON file")
+    run.add_argument("--journal", metavar="FILE",
+                     help="finished cases as JSON lines, written as each ends; a rerun with the "
+                          "same settings takes them from here (default REPORT/cases.jsonl)")
     g = _add_granular(run)
     g.add_argument("--length", type=float, default=0.0762, help="V wing length (m)")
     g.add_argument("--thickness", type=float, default=None,
