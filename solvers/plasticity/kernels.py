@@ -395,12 +395,12 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
     _mirror_ghosts(grid_p, i_lo, i_hi, j_lo)
 
 
-@njit(cache=True, parallel=True)  # no fastmath: it would let LLVM assume away the NaN check
+@njit(cache=True, parallel=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})  # not nnan: NaN check
 def _g2p(x, v, C, mass, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status, grid_mv, buf):
     """Gather velocity and APIC matrix, advect, and scatter each point's volume change.
 
     ``dlogJ`` (n,) gets the raw ln det(I + dt C) of the step; ``grid_mv`` (nx, nz, 2) gets
-    (sum w m, sum w m dlogJ) at the new positions (``buf`` (n_blocks, nx, nz, 2) is scratch).
+    (sum w m, sum w m dlogJ / sum w m) at the new positions (0 at empty nodes) (``buf`` (n_blocks, nx, nz, 2) is scratch).
     That is the first half of the volumetric smoothing (J-bar, finished in
     :func:`_constitutive_update`): a point's volume change becomes the kernel-weighted average of
     its neighbours', which removes the particle-scale volumetric null modes of MPM (checkerboard
@@ -489,7 +489,9 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status,
                 s0 += buf[b, i, j, 0]
                 s1 += buf[b, i, j, 1]
             grid_mv[i, j, 0] = s0
-            grid_mv[i, j, 1] = s1
+            # the node's mass-weighted mean volume change, divided here once per node rather
+            # than in every point's gather (9 divisions a point in the constitutive update)
+            grid_mv[i, j, 1] = s1 / s0 if s0 > 0.0 else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -569,9 +571,7 @@ def _constitutive_update(x, C, J, dlogJ, stress, grid_mv, origin, dx, dt, bulk, 
                 wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
                 for j in range(3):
                     wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
-                    gm = grid_mv[ix + i, iz + j, 0]
-                    if gm > 0.0:
-                        acc += wx * wz * grid_mv[ix + i, iz + j, 1] / gm
+                    acc += wx * wz * grid_mv[ix + i, iz + j, 1]
             dlogJ[p] = acc
             J[p] *= _exp_small(acc)
             _constitutive_point(stress[p], C[p, 0, 0], C[p, 0, 1], C[p, 1, 0], C[p, 1, 1],
