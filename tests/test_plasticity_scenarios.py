@@ -43,12 +43,13 @@ def test_no_point_carries_tension_behind_a_rising_plate():
     assert np.any(sim.J >= 1.0)  # the wake opened
 
 
-@pytest.mark.parametrize("mode, cells, tol", [("passive", 8, 0.03), ("active", 12, 0.06)])
+@pytest.mark.parametrize("mode, cells, tol", [("passive", 8, 0.03), ("active", 16, 0.05)])
 def test_rankine_earth_pressure(mode, cells, tol):
     """Smooth wall, 2 % lateral strain: F = 0.5 K rho g H^2 (K = K_p or K_a = 1 / K_p).
 
     Measured (studies/rankine.py): passive 0.996 / 0.989 / 0.991 at 8 / 16 / 32 cells per H,
-    active 0.94 / 0.96 at 8 / 16; tolerances here 3 % passive (8 cells), 6 % active (12 cells).
+    active 0.942 / 0.953 / 0.963 / 0.969 at 8 / 12 / 16 / 32; the issue's aim is 5 % at the
+    test's resolution: 3 % passive at 8 cells, 5 % active at 16 cells (1.4 s).
     """
     ratio, info = rankine_case(mode, cells=cells, threads=1)
     assert abs(ratio - 1) < tol, (ratio, info)
