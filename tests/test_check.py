@@ -346,3 +346,17 @@ def test_speed_extrapolation_combines_two_runs():
     assert np.allclose(out.part_forces, [[1.0, 2.0]])
     assert np.allclose(out.stderr, np.hypot(0.2, 0.1))
     assert out.meta["speed"] == 0.0
+
+
+def test_cli_split_makes_circle_and_diamond_two_halves():
+    from rft.check.cli import build_cases, build_parser
+
+    args = build_parser().parse_args(["run", "--shapes", "circle,diamond", "--split",
+                                      "--directions=-90,0"])
+    args.thickness = None
+    for shape, names in (("circle", ["upper", "lower"]), ("diamond", ["left", "right"])):
+        built = build_cases(shape, "granular", args)
+        assert [c.name for c in built] == [f"{shape} -90 deg", f"{shape} 0 deg"]
+        assert all([p.name for p in c.parts] == names for c in built)
+    args.split = False
+    assert [len(c.parts) for c in build_cases("circle", "granular", args)] == [1, 1]

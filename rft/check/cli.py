@@ -4,7 +4,7 @@
                   [--phi-step DEG] [--directions DEG,...] [--report DIR] [--json FILE]
                   granular: [--table FILE | --li2013-zeta Z] [--dx M] [--travel M]
                             [--length M] [--thickness M] [--depth M] [--radius M]
-                            [--perimeter-bins N] [--threads N]
+                            [--split] [--perimeter-bins N] [--threads N]
                   viscous:  [--n CELLS] [--eta PA_S] [--viscous-depth M | --unbounded]
                             [--alignment vertical|horizontal] [--patch-side M]
     rft check scaling [--sizes M,...] [--dx M] [--table FILE] [--report DIR]
@@ -110,6 +110,7 @@ def build_cases(shape, medium, args):
     if medium != "granular":
         return []  # the seed's Fig. 3 shapes are plane-strain granular tests
     return cases.directions_sweep(shape, _floats(args.directions), depth=args.depth,
+                                  halves=args.split,
                                   **({"radius": args.radius} if shape == "circle"
                                      else {"half_diagonal": args.radius}))
 
@@ -182,7 +183,8 @@ def _fmt(value):
 
 
 GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "travel", "margin", "extrapolate_speed", "length", "thickness",
-                 "depth", "radius", "perimeter_bins", "phi_step", "directions", "sizes")
+                 "depth", "radius", "split", "perimeter_bins", "phi_step", "directions",
+                 "sizes")
 VISCOUS_KEYS = ("n", "eta", "viscous_depth", "unbounded", "alignment", "patch_side",
                 "phi_step")
 
@@ -283,6 +285,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--depth", type=float, default=0.15, help="body centroid depth (m)")
     g.add_argument("--radius", type=float, default=0.03,
                    help="circle radius / diamond half-diagonal (m)")
+    g.add_argument("--split", action="store_true",
+                   help="circle and diamond as two halves (upper/lower, left/right), so their "
+                        "superposition error is measured too")
     g.add_argument("--perimeter-bins", type=int, default=0,
                    help="bins of the simulated perimeter traction (0: none)")
     v = run.add_argument_group("viscous (Stokes BEM)")
