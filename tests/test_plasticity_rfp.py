@@ -55,9 +55,10 @@ def test_extrapolation_combines_the_two_runs(extrapolated, push_down):
     assert extrapolated.stderr_z == pytest.approx(np.hypot(2 * slow[3], fast[3]), rel=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="known: raw alpha_z(0, pi/2) rises ~linearly with speed "
-                   "(0.238/0.257/0.280/0.320 N/cm^3 at 0.05/0.1/0.2/0.4 m/s on this grid) and with "
-                   "E, as Pi = rho c V / P; rfp's production preset extrapolates to V = 0.")
+@pytest.mark.xfail(strict=True, reason="known (solvers/plasticity/NOTES.md, open problem): raw "
+                   "alpha is a function of V / dt on a given grid (0.238/0.257/0.280/0.320 N/cm^3 "
+                   "at 0.05/0.1/0.2/0.4 m/s here) and does not level off down to 1/32 of the "
+                   "production V / dt; rfp's production preset extrapolates linearly to V = 0.")
 def test_raw_rate_independence(extrapolated, push_down):
     """Raw alpha at 0.1 and 0.2 m/s (rho V^2 under 0.1 % of the pressure) agree within 2
     standard errors of the difference."""
@@ -67,7 +68,9 @@ def test_raw_rate_independence(extrapolated, push_down):
 
 def test_rate_independence_of_speed_extrapolated_alpha(extrapolated):
     """Zero-speed extrapolations from (0.05, 0.1) and (0.1, 0.2) m/s agree within 2.5 standard
-    errors of their difference."""
+    errors of their difference. Only these two pairs: from slower pairs the extrapolation keeps
+    falling (NOTES.md, 8 cells: 210k / 204k / 190k / 177k N/m^3 from pairs ending at 0.2 / 0.1 /
+    0.05 / 0.025 m/s), so this checks the preset's arithmetic, not a zero-speed limit."""
     slowest = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.05, **SMALL)
     _, a1, _, s1 = extrapolated.metadata["by_speed"][0.1]
     ext_low = 2 * slowest.alpha_z - a1

@@ -1,0 +1,63 @@
+"""Speed and time-step dependence of raw alpha (no zero-speed extrapolation).
+
+One rfp case at a list of (speed, CFL number) pairs, same grid, same material (so the same E and
+elastic wave speed). If alpha depended on the physical group Pi = rho_c c_p V / P only, halving
+the time step at fixed V would change nothing; if it depends on V / dt, halving dt at fixed V
+reads like doubling V. Results in solvers/plasticity/NOTES.md ("the speed dependence").
+
+Run:  python -m solvers.plasticity.studies.rate [--cells 8] [--beta 0] [--gamma 90]
+          [--runs 0.2:0.3,0.1:0.3,0.05:0.3,0.05:0.15,0.1:0.15,0.025:0.15]
+
+prints one JSON line per run (speed m/s, cfl, dt s, steps, alpha and standard error N/m^3).
+"""
+
+import argparse
+import functools
+import json
+import time
+
+import numpy as np
+
+from solvers.plasticity import case as rfp_module
+from solvers.plasticity.material import Material
+
+GLASS_BEADS_LP = Material(mu_c=0.38, rho_c=1638.0)
+DEFAULT_RUNS = "0.2:0.3,0.1:0.3,0.05:0.3,0.05:0.15,0.1:0.15,0.025:0.15"
+
+
+def raw_alpha(beta, gamma, speed, cfl, cells, length=0.0381, depth=0.0762):
+    """rfp at one speed and CFL number, no extrapolation; returns (RFPResult, wall seconds).
+
+    rfp has no CFL keyword (adding one would change the settings that tables record), so the
+    study hands rfp a Simulation with its ``cfl`` bound for the one call.
+    """
+    original = rfp_module.Simulation
+    rfp_module.Simulation = functools.partial(original, cfl=cfl)
+    try:
+        t0 = time.perf_counter()
+        result = rfp_module.rfp(beta, gamma, GLASS_BEADS_LP, length=length, depth=depth,
+                                cells_per_length=cells, speed=speed, preset="production",
+                                extrapolate_speed=False, threads=1)
+        return result, time.perf_counter() - t0
+    finally:
+        rfp_module.Simulation = original
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cells", type=int, default=8)
+    ap.add_argument("--beta", type=float, default=0.0, help="deg")
+    ap.add_argument("--gamma", type=float, default=90.0, help="deg")
+    ap.add_argument("--runs", default=DEFAULT_RUNS, help="comma list of SPEED:CFL")
+    a = ap.parse_args(argv)
+    for item in a.runs.split(","):
+        speed, cfl = (float(v) for v in item.split(":"))
+        r, wall = raw_alpha(np.radians(a.beta), np.radians(a.gamma), speed, cfl, a.cells)
+        print(json.dumps(dict(cells=a.cells, beta_deg=a.beta, gamma_deg=a.gamma, speed=speed,
+                              cfl=cfl, dt=r.metadata["dt"], steps=r.metadata["steps"],
+                              alpha_x=r.alpha_x, alpha_z=r.alpha_z, stderr_x=r.stderr_x,
+                              stderr_z=r.stderr_z, wall_s=wall)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
