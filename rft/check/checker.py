@@ -107,7 +107,7 @@ def check_sweep(cases, medium, *, rft=True, progress=None, journal=None) -> list
     done = journal.load() if journal is not None else {}
     results = []
     for case in cases:
-        result = done.get((medium.name, case.name))
+        result = done.get(journal.key(case, medium.name)) if done else None
         if result is None:
             result = check_case(case, medium, rft=rft)
             if journal is not None:
