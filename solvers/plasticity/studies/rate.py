@@ -7,7 +7,7 @@ reads like doubling V. Results in solvers/plasticity/NOTES.md ("the speed depend
 
 Run:  python -m solvers.plasticity.studies.rate [--cells 8] [--beta 0] [--gamma 90]
           [--runs 0.2:0.3,0.1:0.3,0.05:0.3,0.05:0.15,0.1:0.15,0.025:0.15]
-          [--contact rough|coulomb] [--mu-w 0]
+          [--contact rough|coulomb] [--mu-w 0] [--rounded]
 
 prints one JSON line per run (speed m/s, cfl, dt s, steps, alpha and standard error N/m^3).
 """
@@ -27,7 +27,7 @@ DEFAULT_RUNS = "0.2:0.3,0.1:0.3,0.05:0.3,0.05:0.15,0.1:0.15,0.025:0.15"
 
 
 def raw_alpha(beta, gamma, speed, cfl, cells, length=0.0381, depth=0.0762, contact="rough",
-              mu_w=0.0):
+              mu_w=0.0, rounded=False):
     """rfp at one speed and CFL number, no extrapolation; returns (RFPResult, wall seconds).
 
     rfp has no CFL keyword (adding one would change the settings that tables record), so the
@@ -40,7 +40,7 @@ def raw_alpha(beta, gamma, speed, cfl, cells, length=0.0381, depth=0.0762, conta
         result = rfp_module.rfp(beta, gamma, GLASS_BEADS_LP, length=length, depth=depth,
                                 cells_per_length=cells, speed=speed, preset="production",
                                 extrapolate_speed=False, contact=contact, mu_w=mu_w,
-                                threads=1)
+                                rounded=rounded, threads=1)
         return result, time.perf_counter() - t0
     finally:
         rfp_module.Simulation = original
@@ -54,13 +54,14 @@ def main(argv=None):
     ap.add_argument("--runs", default=DEFAULT_RUNS, help="comma list of SPEED:CFL")
     ap.add_argument("--contact", default="rough", choices=("rough", "coulomb"))
     ap.add_argument("--mu-w", type=float, default=0.0, help="wall friction (coulomb contact)")
+    ap.add_argument("--rounded", action="store_true", help="semicircular plate ends")
     a = ap.parse_args(argv)
     for item in a.runs.split(","):
         speed, cfl = (float(v) for v in item.split(":"))
         r, wall = raw_alpha(np.radians(a.beta), np.radians(a.gamma), speed, cfl, a.cells,
-                            contact=a.contact, mu_w=a.mu_w)
+                            contact=a.contact, mu_w=a.mu_w, rounded=a.rounded)
         print(json.dumps(dict(cells=a.cells, beta_deg=a.beta, gamma_deg=a.gamma, speed=speed,
-                              contact=a.contact, mu_w=a.mu_w,
+                              contact=a.contact, mu_w=a.mu_w, rounded=a.rounded,
                               cfl=cfl, dt=r.metadata["dt"], steps=r.metadata["steps"],
                               alpha_x=r.alpha_x, alpha_z=r.alpha_z, stderr_x=r.stderr_x,
                               stderr_z=r.stderr_z, wall_s=wall)), flush=True)
