@@ -10,23 +10,17 @@ Run:  python -m solvers.plasticity.studies.rate_decompose CFL SPEED   (one JSON 
 Result (NOTES.md): CFL 0.3 -> 0.15 at 0.05 m/s raises the stress part 723 -> 759 and the
 mismatch part 28 -> 38: three quarters of the V/dt drag is stress in the grains at the plate.
 """
-import json, sys
+import json
+import sys
 import numpy as np
-from solvers.plasticity import Bed, Intruder, Plate, Simulation
+
+from solvers.plasticity.studies._table_plate import LENGTH, plate_pushed_down
 from solvers.plasticity import kernels as K
-from solvers.plasticity.material import Material
 cfl, V = float(sys.argv[1]), float(sys.argv[2])
-L, depth, cells = 0.0381, 0.0762, 8
-dx = L / cells; t = 2.5 * dx; D = 0.5 * L
-hx, hz = 0.5 * L + t, t
-margin = max(2.0 * L, 1.6 * (depth + hz)); below = 2.0 * L + 0.5 * depth
-height = depth + hz + D + below; width = 2 * margin + 2 * hx
-ncx, ncz = int(np.ceil(width / dx)), int(np.ceil(height / dx)); width, height = ncx * dx, ncz * dx
-bed = Bed(width=width, height=height, dx=dx, ppc=2, headroom=min(0.5, max(0.2, 0.5 * L / height + 0.1)))
-it = Intruder(Plate(L, t, angle=0.0, part="plate"), position=(margin + hx, height - depth), velocity=(0.0, -V), contact="rough", name="plate")
-sim = Simulation(bed, Material(mu_c=0.38, rho_c=1638.0), [it], threads=1, cfl=cfl)
+sim, plate, duration = plate_pushed_down(cfl, V)
+dx = sim.bed.dx
+hx, hz = 0.5 * LENGTH + 2.5 * dx, 2.5 * dx  # the probed box's half extents, less 3 dx
 sim.settle()
-duration = D / V
 acc = {"stress": np.zeros(2), "mismatch": np.zeros(2), "gravity": np.zeros(2), "total": np.zeros(2), "kernel": np.zeros(2), "steps": 0}
 zeros_v = np.zeros_like(sim.v); zeros_C = np.zeros_like(sim.C)
 gm_s = np.zeros_like(sim.grid_m); gp_s = np.zeros_like(sim.grid_v)
@@ -57,7 +51,7 @@ def wrapped():
     acc["kernel"] += sim.part_force[0]
     acc["steps"] += 1
 sim._grid_update = wrapped
-sim.run(duration + 0.5 * it.ramp_time, record_every=10)
+sim.run(duration + 0.5 * sim.intruders[0].ramp_time, record_every=10)
 n = acc.pop("steps")
 print(json.dumps(dict(cfl=cfl, speed=V, steps=n, rest=sim.rest_force[0].tolist(),
                       **{k: (v / n).tolist() for k, v in acc.items()})), flush=True)

@@ -8,22 +8,14 @@ Run:  python -m solvers.plasticity.studies.rate_flips CFL SPEED   (one JSON line
 Result (NOTES.md): 0.06-0.07 flips a step at CFL 0.3 and 0.15, i.e. twice the flips per second
 at half the step, but their impulses (about m V each) add up to ~7 N/m of the 46 N/m difference.
 """
-import json, sys
+import json
+import sys
 import numpy as np
-from solvers.plasticity import Bed, Intruder, Plate, Simulation
-from solvers.plasticity.material import Material
+
+from solvers.plasticity.studies._table_plate import plate_pushed_down
 cfl, V = float(sys.argv[1]), float(sys.argv[2])
-L, depth, cells = 0.0381, 0.0762, 8
-dx = L / cells; t = 2.5 * dx; D = 0.5 * L
-hx, hz = 0.5 * L + t, t
-margin = max(2.0 * L, 1.6 * (depth + hz)); below = 2.0 * L + 0.5 * depth
-height = depth + hz + D + below; width = 2 * margin + 2 * hx
-ncx, ncz = int(np.ceil(width / dx)), int(np.ceil(height / dx)); width, height = ncx * dx, ncz * dx
-bed = Bed(width=width, height=height, dx=dx, ppc=2, headroom=min(0.5, max(0.2, 0.5 * L / height + 0.1)))
-it = Intruder(Plate(L, t, angle=0.0, part="plate"), position=(margin + hx, height - depth), velocity=(0.0, -V), contact="rough", name="plate")
-sim = Simulation(bed, Material(mu_c=0.38, rho_c=1638.0), [it], threads=1, cfl=cfl)
+sim, plate, duration = plate_pushed_down(cfl, V)
 sim.settle()
-duration = D / V
 state = {"prev": None, "flips": 0, "steps": 0, "constrained": 0, "partial": 0}
 inner = sim._grid_update
 def wrapped():
@@ -39,7 +31,7 @@ def wrapped():
         state["flips"] += int(np.count_nonzero(changed != state["prev"]))
     state["prev"] = changed; state["steps"] += 1; state["constrained"] += int(changed.sum())
 sim._grid_update = wrapped
-sim.run(duration + 0.5 * it.ramp_time, record_every=10)
+sim.run(duration + 0.5 * sim.intruders[0].ramp_time, record_every=10)
 s = state["steps"]
 print(json.dumps(dict(cfl=cfl, speed=V, dt=sim.dt, steps=s, flips_per_step=state["flips"] / s,
                       constrained_per_step=state["constrained"] / s,

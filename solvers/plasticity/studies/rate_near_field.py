@@ -7,23 +7,16 @@ Run:  python -m solvers.plasticity.studies.rate_near_field CFL SPEED   (one JSON
 Result (NOTES.md): within one cell of the plate 11.5 % of the points are open (J >= 1, no stress)
 at CFL 0.3 and 7.0 % at CFL 0.15, in a zone whose mean pressure is 11 kPa.
 """
-import json, sys
+import json
+import sys
 import numpy as np
-from solvers.plasticity import Bed, Intruder, Plate, Simulation
+
+from solvers.plasticity.studies._table_plate import plate_pushed_down
 from solvers.plasticity import kernels as K
-from solvers.plasticity.material import Material
 cfl, V = float(sys.argv[1]), float(sys.argv[2])
-L, depth, cells = 0.0381, 0.0762, 8
-dx = L / cells; t = 2.5 * dx; D = 0.5 * L
-hx, hz = 0.5 * L + t, t
-margin = max(2.0 * L, 1.6 * (depth + hz)); below = 2.0 * L + 0.5 * depth
-height = depth + hz + D + below; width = 2 * margin + 2 * hx
-ncx, ncz = int(np.ceil(width / dx)), int(np.ceil(height / dx)); width, height = ncx * dx, ncz * dx
-bed = Bed(width=width, height=height, dx=dx, ppc=2, headroom=min(0.5, max(0.2, 0.5 * L / height + 0.1)))
-it = Intruder(Plate(L, t, angle=0.0, part="plate"), position=(margin + hx, height - depth), velocity=(0.0, -V), contact="rough", name="plate")
-sim = Simulation(bed, Material(mu_c=0.38, rho_c=1638.0), [it], threads=1, cfl=cfl)
+sim, plate, duration = plate_pushed_down(cfl, V)
+dx = sim.bed.dx
 sim.settle()
-duration = D / V
 bands = [(0, 1), (1, 2), (2, 4), (4, 8)]  # distance from the plate surface, cells
 acc = {b: np.zeros(5) for b in bands}; n = [0]
 def sample(s):
@@ -38,7 +31,7 @@ def sample(s):
         sel = below & (sd >= lo) & (sd < hi)
         acc[(lo, hi)] += [sel.sum(), P[sel].sum(), (s.J[sel] >= 1).sum(), (tau[sel] / np.maximum(P[sel], 1e-9) > 0.38 * 0.999).sum(), np.log(s.J[sel]).sum()]
     n[0] += 1
-sim.run(duration + 0.5 * it.ramp_time, record_every=50, callback=sample)
+sim.run(duration + 0.5 * sim.intruders[0].ramp_time, record_every=50, callback=sample)
 out = {}
 for b, a in acc.items():
     out[f"{b[0]}-{b[1]} cells"] = dict(points=a[0] / n[0], mean_P=a[1] / a[0], open=a[2] / a[0], at_yield=a[3] / a[0], mean_lnJ=a[4] / a[0])
