@@ -182,9 +182,9 @@ def _fmt(value):
     return "-" if value is None else f"{100 * value:.1f} %"
 
 
-GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "travel", "margin", "extrapolate_speed", "length", "thickness",
-                 "depth", "radius", "split", "perimeter_bins", "phi_step", "directions",
-                 "sizes")
+GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "travel", "margin", "extrapolate_speed", "length",
+                 "thickness", "depth", "radius", "split", "perimeter_bins", "phi_step",
+                 "directions", "sizes")
 VISCOUS_KEYS = ("n", "eta", "viscous_depth", "unbounded", "alignment", "patch_side",
                 "phi_step")
 

@@ -395,12 +395,14 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
     _mirror_ghosts(grid_p, i_lo, i_hi, j_lo)
 
 
-@njit(cache=True, parallel=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})  # not nnan: NaN check
+# fastmath without "nnan" (and "ninf"): those would let LLVM assume away the NaN check below
+@njit(cache=True, parallel=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
 def _g2p(x, v, C, mass, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status, grid_mv, buf):
     """Gather velocity and APIC matrix, advect, and scatter each point's volume change.
 
     ``dlogJ`` (n,) gets the raw ln det(I + dt C) of the step; ``grid_mv`` (nx, nz, 2) gets
-    (sum w m, sum w m dlogJ / sum w m) at the new positions (0 at empty nodes) (``buf`` (n_blocks, nx, nz, 2) is scratch).
+    (sum w m, sum w m dlogJ / sum w m) at the new positions, 0 at empty nodes (``buf``
+    (n_blocks, nx, nz, 2) is scratch).
     That is the first half of the volumetric smoothing (J-bar, finished in
     :func:`_constitutive_update`): a point's volume change becomes the kernel-weighted average of
     its neighbours', which removes the particle-scale volumetric null modes of MPM (checkerboard
