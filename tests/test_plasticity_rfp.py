@@ -55,28 +55,35 @@ def test_extrapolation_combines_the_two_runs(extrapolated, push_down):
     assert extrapolated.stderr_z == pytest.approx(np.hypot(2 * slow[3], fast[3]), rel=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="known (solvers/plasticity/NOTES.md, open problem): raw "
-                   "alpha is a function of V / dt on a given grid (0.238/0.257/0.280/0.320 N/cm^3 "
-                   "at 0.05/0.1/0.2/0.4 m/s here) and does not level off down to 1/32 of the "
-                   "production V / dt; rfp's production preset extrapolates linearly to V = 0.")
-def test_raw_rate_independence(extrapolated, push_down):
-    """Raw alpha at 0.1 and 0.2 m/s (rho V^2 under 0.1 % of the pressure) agree within 2
-    standard errors of the difference."""
-    _, az, _, sz = extrapolated.metadata["by_speed"][0.1]
-    assert abs(az - push_down.alpha_z) < 2 * np.hypot(sz, push_down.stderr_z)
+@pytest.fixture(scope="module")
+def at_01():
+    """The default quasi-static speed, 0.1 m/s, at CFL 0.3."""
+    return rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.1, **SMALL)
 
 
-def test_rate_independence_of_speed_extrapolated_alpha(extrapolated):
-    """Zero-speed extrapolations from (0.05, 0.1) and (0.1, 0.2) m/s agree within 2.5 standard
-    errors of their difference. Only these two pairs: from slower pairs the extrapolation keeps
-    falling (NOTES.md, 8 cells: 210k / 204k / 190k / 177k N/m^3 from pairs ending at 0.2 / 0.1 /
-    0.05 / 0.025 m/s), so this checks the preset's arithmetic, not a zero-speed limit."""
-    slowest = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.05, **SMALL)
-    _, a1, _, s1 = extrapolated.metadata["by_speed"][0.1]
-    ext_low = 2 * slowest.alpha_z - a1
-    se_low = np.hypot(2 * slowest.stderr_z, s1)
-    diff = ext_low - extrapolated.alpha_z
-    assert abs(diff) < 2.5 * np.hypot(se_low, extrapolated.stderr_z), (ext_low, extrapolated.alpha_z)
+def _agree(a, b, k=2.0):
+    return abs(a.alpha_z - b.alpha_z) < k * np.hypot(a.stderr_z, b.stderr_z)
+
+
+def test_rate_independence_at_two_quasi_static_speeds(at_01):
+    """Raw alpha at 0.05 and 0.1 m/s agree within 2 standard errors of the difference."""
+    slow = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.05, **SMALL)
+    assert _agree(slow, at_01), (slow.alpha_z, slow.stderr_z, at_01.alpha_z, at_01.stderr_z)
+
+
+def test_alpha_independent_of_time_step(at_01):
+    """Halving dt at fixed speed (CFL 0.3 -> 0.15, same E) changes alpha by less than 2 standard
+    errors: the time integration has converged (with APIC alone it had not, next test)."""
+    fine = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.1, cfl=0.15, **SMALL)
+    assert _agree(fine, at_01), (fine.alpha_z, fine.stderr_z, at_01.alpha_z, at_01.stderr_z)
+
+
+def test_pure_apic_shows_the_time_step_artefact():
+    """Why the solver uses a FLIP fraction: with APIC (flip = 0) halving dt raises alpha by
+    several standard errors (NOTES.md). This also shows the test above can fail."""
+    coarse = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.1, flip=0.0, **SMALL)
+    fine = rfp(0.0, np.pi / 2, GLASS_BEADS, speed=0.1, flip=0.0, cfl=0.15, **SMALL)
+    assert fine.alpha_z - coarse.alpha_z > 3 * np.hypot(fine.stderr_z, coarse.stderr_z)
 
 
 def test_alpha_scales_with_rho_c_exactly(push_down):

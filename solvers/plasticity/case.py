@@ -26,17 +26,19 @@ import numpy as np
 from .errors import InputError
 from .material import GLASS_BEADS, Material
 from .shapes import Plate
-from .simulation import Bed, Intruder, Simulation
+from .simulation import FLIP, Bed, Intruder, Simulation
 from .stats import batch_means
 
 PRESETS = {
-    # production: 12 cells per length. studies/convergence.py (glass beads, L = 5 cm, 10 cm deep,
-    # thickness 2.5 dx, 0.2 m/s): alpha_z(0, pi/2) = 0.239 / 0.214 / 0.201 N/cm^3 at 8 / 12 / 16
-    # cells (-10.6 %, -6.2 %: first order, the thickness and the contact blend both scale with dx),
-    # so 12 cells sits about 15 % above the extrapolated limit and 16 cells about 10 %; 16 costs
-    # 2.4x. Ask for cells_per_length=16 (or more) where that matters.
-    "production": dict(cells_per_length=12, travel=0.5),
-    "quick": dict(cells_per_length=8, travel=0.4),
+    # production: 12 cells per length; zero-speed extrapolation from 0.05 and 0.025 m/s.
+    # Grid: studies/convergence.py. Speed (session 3, NOTES.md, 8 cells, alpha_z(0, pi/2)): with
+    # the FLIP transfer alpha no longer depends on dt, only on Pi = rho_c c_p V / P (runs with
+    # E / 4 and 4 E at 0.05 m/s read like 0.025 and 0.1 m/s at E), the elastic device's own rate
+    # effect, ~2 % a halving of V; linear extrapolations from (0.05, 0.025) and (0.025, 0.0125)
+    # agree (194.3k and 194.6k N/m^3), from (0.1, 0.05) it reads 8 % higher.
+    "production": dict(cells_per_length=12, travel=0.5, speed=0.05, extrapolate_speed=True),
+    # quick: one run at 0.1 m/s, 8 cells (about 8 % above the extrapolated value at 8 cells)
+    "quick": dict(cells_per_length=8, travel=0.4, speed=0.1, extrapolate_speed=False),
 }
 
 
@@ -90,9 +92,10 @@ def plate_geometry(beta, gamma):
 
 
 def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cells_per_length=None,
-        speed=0.2, travel=None, preset="production", contact="rough", mu_w=0.0, ppc=2,
+        speed=None, travel=None, preset="production", contact="rough", mu_w=0.0, ppc=2,
         gravity=9.81, window_start=0.4, n_batches=10, threads=None, rounded=False,
-        extrapolate_speed=None, return_simulation=False):
+        extrapolate_speed=None, flip=FLIP, cfl=0.3, contact_blend="step",
+        return_simulation=False):
     """Compute alpha(beta, gamma) for a plate in plane strain.
 
     Parameters
@@ -109,8 +112,10 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
         Plate thickness; default 2.5 cells (the grid needs at least 2 to keep the faces apart).
     cells_per_length : int or None
         L / dx; default from ``preset``.
-    speed : float
-        Plate speed (m/s): quasi-static (rho_c V^2 well under 1 % of the pressures).
+    speed : float or None
+        Plate speed (m/s); default from ``preset``. Raw alpha grows slowly with Pi = rho_c c_p V / P
+        (the elastic device's rate effect, about 2 % a halving of V around 0.05 m/s at the
+        default stiffness), hence the production preset's extrapolation.
     travel : float or None
         Distance moved, as a fraction of L; default from ``preset``.
     preset : {"production", "quick"}
@@ -124,11 +129,13 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
     extrapolate_speed : bool or None
         Run at ``speed`` and ``speed / 2`` and return the linear extrapolation to zero speed,
         alpha_0 = 2 alpha(V/2) - alpha(V) (standard error sqrt(4 se(V/2)^2 + se(V)^2)); the raw
-        values are in ``metadata["by_speed"]``. Default: True for the "production" preset.
-        Why: the elastic device makes alpha grow about linearly with Pi = rho_c c_p V / P (the
-        pressure of an elastic wave at the plate speed over the resisting pressure); measured
-        alpha depends on V sqrt(E) only, i.e. on Pi, and Pi ~ 1 at 0.2 m/s with elastic strains
-        of 0.4 %. Reaching Pi << 1 directly costs 1 / Pi in steps; the extrapolation costs 3x.
+        values are in ``metadata["by_speed"]``. Default from ``preset``.
+    flip : float
+        FLIP fraction of the velocity transfer (:class:`Simulation`); 0 is APIC.
+    cfl : float
+        Time step as a fraction of the elastic CFL limit dx / (c_p + V).
+    contact_blend : {"step", "ramp"}
+        How the plate's constraint ends outside its surface (:class:`Simulation`).
     return_simulation : bool
         Also return the :class:`Simulation` (for snapshots and plots).
 
@@ -138,11 +145,13 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
     """
     if preset not in PRESETS:
         raise InputError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
-    if extrapolate_speed is None:
-        extrapolate_speed = preset == "production"
+    p = PRESETS[preset]
+    speed = p["speed"] if speed is None else speed
+    extrapolate_speed = p["extrapolate_speed"] if extrapolate_speed is None else extrapolate_speed
     kw = dict(length=length, depth=depth, thickness=thickness, cells_per_length=cells_per_length,
               travel=travel, preset=preset, contact=contact, mu_w=mu_w, ppc=ppc, gravity=gravity,
-              window_start=window_start, n_batches=n_batches, threads=threads, rounded=rounded)
+              window_start=window_start, n_batches=n_batches, threads=threads, rounded=rounded,
+              flip=flip, cfl=cfl, contact_blend=contact_blend)
     if not extrapolate_speed:
         return _rfp_single(beta, gamma, material, speed=speed, return_simulation=return_simulation, **kw)
     fast, sim = _rfp_single(beta, gamma, material, speed=speed, return_simulation=True, **kw)
@@ -162,7 +171,7 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
 
 def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_length, speed, travel,
                 preset, contact, mu_w, ppc, gravity, window_start, n_batches, threads, rounded,
-                return_simulation=False):
+                flip, cfl, contact_blend, return_simulation=False):
     """One run of :func:`rfp` at one speed."""
     p = PRESETS[preset]
     cells_per_length = p["cells_per_length"] if cells_per_length is None else cells_per_length
@@ -203,7 +212,8 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
     intruder = Intruder(plate, position=(x0, z0), velocity=tuple(speed * direction),
                         contact=contact, mu_w=mu_w, name="plate")
     t0 = time.perf_counter()
-    sim = Simulation(bed, material, [intruder], gravity=gravity, threads=threads)
+    sim = Simulation(bed, material, [intruder], gravity=gravity, threads=threads, flip=flip, cfl=cfl,
+                     contact_blend=contact_blend)
     sim.settle()
     duration = D / speed + 0.5 * intruder.ramp_time
     sim.run(duration, record_every=10)
@@ -224,7 +234,8 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
                 steps=sim.step_count, wall_time=wall, threads=sim.threads,
                 material=dict(mu_c=m.mu_c, rho_c=m.rho_c, E=m.E, nu=m.nu), gravity=gravity,
                 rest_force=sim.rest_force[0].tolist(), window_start=window_start,
-                n_batches=n_batches, r_sign=r_sign)
+                n_batches=n_batches, r_sign=r_sign, flip=sim.flip, cfl=cfl,
+                contact_blend=contact_blend)
     res = RFPResult(beta=float(beta), gamma=float(gamma), alpha_x=float(mx), alpha_z=float(mz),
                     stderr_x=float(sx), stderr_z=float(sz),
                     window=(float(moved[sel][0]), float(moved[sel][-1])),

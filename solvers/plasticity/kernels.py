@@ -85,11 +85,14 @@ def _block_bounds(n, n_blocks, b):
 
 
 @njit(cache=True, parallel=True, fastmath=True)
-def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_p, buf_m, buf_p):
+def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_p, grid_v_star,
+         buf_m, buf_p):
     """Scatter mass, APIC momentum and internal force (dt * div sigma) to the grid.
 
-    ``buf_m`` (n_blocks, nx, nz) and ``buf_p`` (n_blocks, nx, nz, 2) are scratch buffers, one per
-    block. ``grid_m`` and ``grid_p`` are overwritten.
+    ``buf_m`` (n_blocks, nx, nz) and ``buf_p`` (n_blocks, nx, nz, 4) are scratch buffers, one per
+    block. ``grid_m``, ``grid_p`` (momentum plus internal impulse) and ``grid_v_star`` (the
+    transferred velocity alone, momentum over mass, 0 at empty nodes: what the FLIP part of
+    :func:`_g2p` subtracts) are overwritten.
     """
     n = x.shape[0]
     inv_dx = 1.0 / dx
@@ -109,10 +112,13 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
             # Cauchy stress times current volume: force on node i is -V sigma . grad w_i, and for
             # quadratic APIC grad w_i = w_i D^-1 (x_i - x_p).
             k = -dt * vol0[p] * J[p] * dinv
-            a00 = k * stress[p, SXX] + m * C[p, 0, 0]
-            a01 = k * stress[p, SXZ] + m * C[p, 0, 1]
-            a10 = k * stress[p, SXZ] + m * C[p, 1, 0]
-            a11 = k * stress[p, SZZ] + m * C[p, 1, 1]
+            sxx = k * stress[p, SXX]
+            sxz = k * stress[p, SXZ]
+            szz = k * stress[p, SZZ]
+            a00 = m * C[p, 0, 0]
+            a01 = m * C[p, 0, 1]
+            a10 = m * C[p, 1, 0]
+            a11 = m * C[p, 1, 1]
             mvx = m * v[p, 0]
             mvz = m * v[p, 1]
             for i in range(3):
@@ -125,18 +131,26 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
                     bm[ix + i, iz + j] += w * m
                     bp[ix + i, iz + j, 0] += w * (mvx + a00 * dpx + a01 * dpz)
                     bp[ix + i, iz + j, 1] += w * (mvz + a10 * dpx + a11 * dpz)
+                    bp[ix + i, iz + j, 2] += w * (sxx * dpx + sxz * dpz)
+                    bp[ix + i, iz + j, 3] += w * (sxz * dpx + szz * dpz)
     for i in prange(nx):
         for j in range(nz):
             sm = 0.0
             s0 = 0.0
             s1 = 0.0
+            f0 = 0.0
+            f1 = 0.0
             for b in range(n_blocks):
                 sm += buf_m[b, i, j]
                 s0 += buf_p[b, i, j, 0]
                 s1 += buf_p[b, i, j, 1]
+                f0 += buf_p[b, i, j, 2]
+                f1 += buf_p[b, i, j, 3]
             grid_m[i, j] = sm
-            grid_p[i, j, 0] = s0
-            grid_p[i, j, 1] = s1
+            grid_p[i, j, 0] = s0 + f0
+            grid_p[i, j, 1] = s1 + f1
+            grid_v_star[i, j, 0] = s0 / sm if sm > 0.0 else 0.0
+            grid_v_star[i, j, 1] = s1 / sm if sm > 0.0 else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -323,7 +337,8 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
     (:func:`_fold_walls`, :func:`_mirror_ghosts`).
 
     Intruder contact, per node near intruder k: blend weight
-    ``w = clip((blend_out dx - sd) / (blend_width dx), 0, 1)``; if the node approaches the surface
+    ``w = clip((blend_out dx - sd) / (blend_width dx), 0, 1)``, or the step
+    ``w = [sd < blend_out dx]`` when ``blend_width`` is 0; if the node approaches the surface
     (relative normal velocity < 0) its contact velocity is the intruder's (rough) or the
     Coulomb-limited slip velocity (``mu_w``); a separating node is left free (no tension at the
     contact). The node velocity moves a fraction w of the way to the contact velocity. Nodes on a
@@ -359,7 +374,10 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
                 sd, nxo, nzo, part = _intruder_sdf(xi, zj, k, pos, angle, prim_start, prim_count,
                                                    prim_kind, prim_part, prim_vstart, prim_vcount,
                                                    prim_radius, prim_centre, verts)
-                w = min(max((blend_out * dx - sd) / (blend_width * dx), 0.0), 1.0)
+                if blend_width > 0.0:
+                    w = min(max((blend_out * dx - sd) / (blend_width * dx), 0.0), 1.0)
+                else:
+                    w = 1.0 if sd < blend_out * dx else 0.0
                 if w <= 0.0:
                     continue
                 # rigid-body velocity at the node
@@ -397,12 +415,18 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
 
 # fastmath without "nnan" (and "ninf"): those would let LLVM assume away the NaN check below
 @njit(cache=True, parallel=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
-def _g2p(x, v, C, mass, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status, grid_mv, buf):
+def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_blocks, lo, hi,
+         status, grid_mv, buf):
     """Gather velocity and APIC matrix, advect, and scatter each point's volume change.
+
+    The point velocity is ``v_pic + flip (v_old - sum w v_star)``: flip = 0 is APIC; flip > 0
+    keeps that fraction of what the transfer to the grid lost (``grid_v_star``, from
+    :func:`_grid_update`), so the round trip does not smooth the velocity field every step.
+    Positions and C always follow the updated grid.
 
     ``dlogJ`` (n,) gets the raw ln det(I + dt C) of the step; ``grid_mv`` (nx, nz, 2) gets
     (sum w m, sum w m dlogJ / sum w m) at the new positions, 0 at empty nodes (``buf``
-    (n_blocks, nx, nz, 2) is scratch).
+    (n_blocks, nx, nz, >= 2) is scratch).
     That is the first half of the volumetric smoothing (J-bar, finished in
     :func:`_constitutive_update`): a point's volume change becomes the kernel-weighted average of
     its neighbours', which removes the particle-scale volumetric null modes of MPM (checkerboard
@@ -427,6 +451,8 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status,
             iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
             vx = 0.0
             vz = 0.0
+            sx = 0.0
+            sz = 0.0
             c00 = 0.0
             c01 = 0.0
             c10 = 0.0
@@ -442,6 +468,9 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status,
                     gz = grid_v[ix + i, iz + j, 1]
                     vx += w * gx
                     vz += w * gz
+                    if flip > 0.0:
+                        sx += w * grid_v_star[ix + i, iz + j, 0]
+                        sz += w * grid_v_star[ix + i, iz + j, 1]
                     c00 += w * gx * dpx
                     c01 += w * gx * dpz
                     c10 += w * gz * dpx
@@ -450,8 +479,12 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status,
             c01 *= dinv
             c10 *= dinv
             c11 *= dinv
-            v[p, 0] = vx
-            v[p, 1] = vz
+            if flip > 0.0:
+                v[p, 0] = vx + flip * (v[p, 0] - sx)
+                v[p, 1] = vz + flip * (v[p, 1] - sz)
+            else:
+                v[p, 0] = vx
+                v[p, 1] = vz
             C[p, 0, 0] = c00
             C[p, 0, 1] = c01
             C[p, 1, 0] = c10
@@ -459,7 +492,7 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, origin, dx, dt, n_blocks, lo, hi, status,
             x[p, 0] += dt * vx
             x[p, 1] += dt * vz
             dlogJ[p] = _log_near_one((1.0 + dt * c00) * (1.0 + dt * c11) - dt * dt * c01 * c10)
-            s2 = vx * vx + vz * vz
+            s2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1]
             if s2 != s2:
                 n_nan += 1
             elif s2 > vmax2:

@@ -137,9 +137,14 @@ class Snapshot:
     rho_c: float
 
 
-CONTACT_BLEND = (1.0, 1.0)
-"""(out, width) of the intruder contact blend, in cells: weight 1 for sd <= (out - width) dx,
-falling linearly to 0 at sd = out dx. See Simulation.__init__ for why."""
+CONTACT_BLENDS = {"step": (0.5, 0.0), "ramp": (1.0, 1.0)}
+"""Intruder contact blends by name, (out, width) in cells: weight 1 for sd <= (out - width) dx,
+falling linearly to 0 at sd = out dx; width 0 is a step, every node with sd < out dx is
+constrained. "step" is the default; "ramp" is the one-cell ramp of the first two sessions (the
+shipped glass-bead table was made with it). See Simulation.__init__."""
+
+FLIP = 0.8
+"""Default FLIP fraction of the point velocity update (0 is pure APIC). See Simulation.__init__."""
 
 
 def _smoothstep(s):
@@ -173,10 +178,16 @@ class Simulation:
         Explicit time step; checked against the CFL limit.
     threads : int or None
         Numba threads (default: all); material points are split into this many blocks.
+    flip : float
+        FLIP fraction of the point velocity update, in [0, 1): the point keeps this fraction of
+        the part of its velocity the grid could not represent (0: APIC).
+    contact_blend : {"step", "ramp"}
+        How the intruder constraint ends outside the surface (:data:`CONTACT_BLENDS`).
     """
 
     def __init__(self, bed, material, intruders=(), gravity=9.81, start="geostatic",
-                 pressure_scale=None, elastic_strain=0.004, cfl=0.3, dt=None, threads=None):
+                 pressure_scale=None, elastic_strain=0.004, cfl=0.3, dt=None, threads=None,
+                 flip=FLIP, contact_blend="step"):
         if not isinstance(material, Material):
             raise InputError("material must be a solvers.plasticity.Material")
         if start not in ("geostatic", "ramp"):
@@ -184,12 +195,26 @@ class Simulation:
         if not gravity >= 0:
             raise InputError(f"gravity must be >= 0, got {gravity}")
         self.bed = bed
-        # Contact blend: weight 1 for sd <= (out - width) dx, 0 for sd >= out dx. The design
-        # notes' clip(0.5 - sd/dx, 0, 1) leaves the nodes just outside the surface half free, so a
-        # loaded static wall leaks: grains creep into it and the wall force relaxes toward zero
-        # (a smooth wall at rest fell to 0.5 K0 and kept falling). Full constraint up to the
-        # surface and a one-cell ramp outside it keeps the smoothing in time without the leak.
-        self.blend = CONTACT_BLEND
+        # Contact: every node within half a cell of the surface takes the intruder's velocity,
+        # the others are free (a step, no partial weights). A partial weight w, applied every
+        # step, is a relaxation toward the intruder velocity at rate ~ w / dt: the slip it leaves
+        # is ~ (1 - w) / w * dt * (grain force / node mass), so the effective size of the
+        # intruder, and the force, depended on V / dt (session 3: a one-cell ramp read 6.3 %
+        # higher when dt was halved at fixed V; the step 4.6 % with APIC, 1.5 % with FLIP 0.8).
+        # Half a cell makes the constrained nodes' envelope sit, on average, on the surface.
+        if contact_blend not in CONTACT_BLENDS:
+            raise InputError(f"contact_blend must be one of {sorted(CONTACT_BLENDS)}, "
+                             f"got {contact_blend!r}")
+        self.blend = CONTACT_BLENDS[contact_blend]
+        # Velocity transfer: APIC's grid -> points -> grid round trip drops the non-affine part
+        # of the velocity field every step, a loss per step, so with APIC alone alpha kept
+        # rising as dt fell at fixed V (+4.6 % a halving with the step contact). A FLIP fraction
+        # keeps that part on the points: with 0.8 halving dt changes alpha by 1.5 +- 1.8 %, and
+        # 0.5 / 0.8 / 0.9 give the same alpha within 1.5 % (NOTES.md, session 3). 0.95 reads
+        # 4 % lower; pure FLIP is known to let point-level noise grow.
+        if not 0.0 <= flip < 1.0:
+            raise InputError(f"flip must be in [0, 1), got {flip}")
+        self.flip = float(flip)
         self.intruders = list(intruders)
         self.g = float(gravity)
         self.start = start
@@ -235,8 +260,9 @@ class Simulation:
 
         self.grid_m = np.zeros((self.nx, self.nz))
         self.grid_v = np.zeros((self.nx, self.nz, 2))
+        self._grid_v_star = np.zeros((self.nx, self.nz, 2))
         self._buf_m = np.zeros((self.threads, self.nx, self.nz))
-        self._buf_p = np.zeros((self.threads, self.nx, self.nz, 2))
+        self._buf_p = np.zeros((self.threads, self.nx, self.nz, 4))
         self._status = np.zeros((self.threads, 3))
         self._grid_mv = np.zeros((self.nx, self.nz, 2))
         self.dlogJ = np.zeros(len(self.x))
@@ -349,7 +375,8 @@ class Simulation:
     # ------------------------------------------------------------------ the step
     def _p2g(self):
         K._p2g(self.x, self.v, self.C, self.mass, self.vol0, self.J, self.stress, self.origin,
-               self.bed.dx, self.dt, self.threads, self.grid_m, self.grid_v, self._buf_m, self._buf_p)
+               self.bed.dx, self.dt, self.threads, self.grid_m, self.grid_v, self._grid_v_star,
+               self._buf_m, self._buf_p)
 
     def _grid_update(self):
         s = self._shape_arrays
@@ -363,9 +390,9 @@ class Simulation:
                        s["prim_radius"], s["prim_centre"], s["verts"], self.part_force)
 
     def _g2p(self):
-        K._g2p(self.x, self.v, self.C, self.mass, self.dlogJ, self.grid_v, self.origin, self.bed.dx,
-               self.dt, self.threads, self.safe_lo, self.safe_hi, self._status, self._grid_mv,
-               self._buf_p)
+        K._g2p(self.x, self.v, self.C, self.mass, self.dlogJ, self.grid_v, self._grid_v_star,
+               self.flip, self.origin, self.bed.dx, self.dt, self.threads, self.safe_lo,
+               self.safe_hi, self._status, self._grid_mv, self._buf_p)
         self._check()  # before anything reads the grid at the new positions
 
     def _constitutive_update(self):
