@@ -26,19 +26,17 @@ import numpy as np
 from .errors import InputError
 from .material import GLASS_BEADS, Material
 from .shapes import Plate
-from .simulation import FLIP, Bed, Intruder, Simulation
+from .simulation import FLIP, VOLUME_SMOOTHING, Bed, Intruder, Simulation
 from .stats import batch_means
 
 PRESETS = {
-    # production: 12 cells per length; zero-speed extrapolation from 0.05 and 0.025 m/s.
-    # Grid: studies/convergence.py. Speed (session 3, NOTES.md, 8 cells, alpha_z(0, pi/2)): with
-    # the FLIP transfer alpha no longer depends on dt, only on Pi = rho_c c_p V / P (runs with
-    # E / 4 and 4 E at 0.05 m/s read like 0.025 and 0.1 m/s at E), the elastic device's own rate
-    # effect, ~2 % a halving of V; linear extrapolations from (0.05, 0.025) and (0.025, 0.0125)
-    # agree (194.3k and 194.6k N/m^3), from (0.1, 0.05) it reads 8 % higher.
-    "production": dict(cells_per_length=12, travel=0.5, speed=0.05, extrapolate_speed=True),
-    # quick: one run at 0.1 m/s, 8 cells (about 8 % above the extrapolated value at 8 cells)
-    "quick": dict(cells_per_length=8, travel=0.4, speed=0.1, extrapolate_speed=False),
+    # production: 12 cells per length, one run at 0.2 m/s. Speed (session 3, NOTES.md, 8 cells,
+    # alpha_z(0, pi/2), FLIP 0.99, step contact, no J-bar): 217.4 / 218.9 / 218.6 / 219.6 /
+    # 223.2 kN/m^3 (standard errors 1.9-5.2) at 0.0125 / 0.025 / 0.05 / 0.1 / 0.2 m/s, and
+    # 221.9 with dt / 4 at 0.05 m/s: no speed or time-step dependence beyond 2 %, so no
+    # zero-speed extrapolation. Grid: studies/convergence.py (NOTES.md).
+    "production": dict(cells_per_length=12, travel=0.5, speed=0.2, extrapolate_speed=False),
+    "quick": dict(cells_per_length=8, travel=0.4, speed=0.2, extrapolate_speed=False),
 }
 
 
@@ -95,7 +93,7 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
         speed=None, travel=None, preset="production", contact="rough", mu_w=0.0, ppc=2,
         gravity=9.81, window_start=0.4, n_batches=10, threads=None, rounded=False,
         extrapolate_speed=None, flip=FLIP, cfl=0.3, contact_blend="step",
-        return_simulation=False):
+        volume_smoothing=VOLUME_SMOOTHING, return_simulation=False):
     """Compute alpha(beta, gamma) for a plate in plane strain.
 
     Parameters
@@ -113,9 +111,9 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
     cells_per_length : int or None
         L / dx; default from ``preset``.
     speed : float or None
-        Plate speed (m/s); default from ``preset``. Raw alpha grows slowly with Pi = rho_c c_p V / P
-        (the elastic device's rate effect, about 2 % a halving of V around 0.05 m/s at the
-        default stiffness), hence the production preset's extrapolation.
+        Plate speed (m/s); default from ``preset``. Raw alpha is flat in speed within 2 % from
+        0.0125 to 0.2 m/s (NOTES.md); above that the elastic device's Pi = rho_c c_p V / P stops
+        being small.
     travel : float or None
         Distance moved, as a fraction of L; default from ``preset``.
     preset : {"production", "quick"}
@@ -136,6 +134,8 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
         Time step as a fraction of the elastic CFL limit dx / (c_p + V).
     contact_blend : {"step", "ramp"}
         How the plate's constraint ends outside its surface (:class:`Simulation`).
+    volume_smoothing : bool
+        J-bar (:class:`Simulation`).
     return_simulation : bool
         Also return the :class:`Simulation` (for snapshots and plots).
 
@@ -151,7 +151,7 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
     kw = dict(length=length, depth=depth, thickness=thickness, cells_per_length=cells_per_length,
               travel=travel, preset=preset, contact=contact, mu_w=mu_w, ppc=ppc, gravity=gravity,
               window_start=window_start, n_batches=n_batches, threads=threads, rounded=rounded,
-              flip=flip, cfl=cfl, contact_blend=contact_blend)
+              flip=flip, cfl=cfl, contact_blend=contact_blend, volume_smoothing=volume_smoothing)
     if not extrapolate_speed:
         return _rfp_single(beta, gamma, material, speed=speed, return_simulation=return_simulation, **kw)
     fast, sim = _rfp_single(beta, gamma, material, speed=speed, return_simulation=True, **kw)
@@ -171,7 +171,7 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
 
 def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_length, speed, travel,
                 preset, contact, mu_w, ppc, gravity, window_start, n_batches, threads, rounded,
-                flip, cfl, contact_blend, return_simulation=False):
+                flip, cfl, contact_blend, volume_smoothing, return_simulation=False):
     """One run of :func:`rfp` at one speed."""
     p = PRESETS[preset]
     cells_per_length = p["cells_per_length"] if cells_per_length is None else cells_per_length
@@ -213,7 +213,7 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
                         contact=contact, mu_w=mu_w, name="plate")
     t0 = time.perf_counter()
     sim = Simulation(bed, material, [intruder], gravity=gravity, threads=threads, flip=flip, cfl=cfl,
-                     contact_blend=contact_blend)
+                     contact_blend=contact_blend, volume_smoothing=volume_smoothing)
     sim.settle()
     duration = D / speed + 0.5 * intruder.ramp_time
     sim.run(duration, record_every=10)
@@ -235,7 +235,7 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
                 material=dict(mu_c=m.mu_c, rho_c=m.rho_c, E=m.E, nu=m.nu), gravity=gravity,
                 rest_force=sim.rest_force[0].tolist(), window_start=window_start,
                 n_batches=n_batches, r_sign=r_sign, flip=sim.flip, cfl=cfl,
-                contact_blend=contact_blend)
+                contact_blend=contact_blend, volume_smoothing=volume_smoothing)
     res = RFPResult(beta=float(beta), gamma=float(gamma), alpha_x=float(mx), alpha_z=float(mz),
                     stderr_x=float(sx), stderr_z=float(sz),
                     window=(float(moved[sel][0]), float(moved[sel][-1])),

@@ -416,16 +416,16 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
 # fastmath without "nnan" (and "ninf"): those would let LLVM assume away the NaN check below
 @njit(cache=True, parallel=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
 def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_blocks, lo, hi,
-         status, grid_mv, buf):
+         status, smooth, grid_mv, buf):
     """Gather velocity and APIC matrix, advect, and scatter each point's volume change.
 
     The point velocity is ``v_pic + flip (v_old - sum w v_star)``: flip = 0 is APIC; flip > 0
     keeps that fraction of what the transfer to the grid lost (``grid_v_star``, from
-    :func:`_grid_update`), so the round trip does not smooth the velocity field every step.
+    :func:`_p2g`), so the round trip does not smooth the velocity field every step.
     Positions and C always follow the updated grid.
 
-    ``dlogJ`` (n,) gets the raw ln det(I + dt C) of the step; ``grid_mv`` (nx, nz, 2) gets
-    (sum w m, sum w m dlogJ / sum w m) at the new positions, 0 at empty nodes (``buf``
+    ``dlogJ`` (n,) gets the raw ln det(I + dt C) of the step; if ``smooth``, ``grid_mv``
+    (nx, nz, 2) gets (sum w m, sum w m dlogJ / sum w m) at the new positions, 0 at empty nodes (``buf``
     (n_blocks, nx, nz, >= 2) is scratch).
     That is the first half of the volumetric smoothing (J-bar, finished in
     :func:`_constitutive_update`): a point's volume change becomes the kernel-weighted average of
@@ -500,6 +500,8 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_bloc
             if not (lo[0] <= x[p, 0] <= hi[0] and lo[1] <= x[p, 1] <= hi[1]):
                 n_out += 1  # (NaN positions land here too) no scatter: it would index off-grid
                 continue
+            if not smooth:
+                continue
             jx, gx_, ux0, ux1, ux2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
             jz, gz_, uz0, uz1, uz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
             m = mass[p]
@@ -514,6 +516,8 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_bloc
         status[b, 0] = vmax2
         status[b, 1] = n_out
         status[b, 2] = n_nan
+    if not smooth:
+        return
     nx = grid_mv.shape[0]
     nz = grid_mv.shape[1]
     for i in prange(nx):
@@ -590,25 +594,26 @@ def _constitutive_point(s, L00, L01, L10, L11, J, dt, bulk, shear, mu_c):
 
 @njit(cache=True, parallel=True, fastmath=True)
 def _constitutive_update(x, C, J, dlogJ, stress, grid_mv, origin, dx, dt, bulk, shear, mu_c,
-                         n_blocks):
-    """Finish J-bar (J *= exp(kernel average of the volume change scattered by :func:`_g2p`),
-    the smoothed value written back to ``dlogJ``), then :func:`_constitutive_point` with the
-    velocity gradient C for every material point."""
+                         n_blocks, smooth):
+    """J *= exp(the step's volume change): if ``smooth``, J-bar, the kernel average of the
+    changes scattered by :func:`_g2p` (written back to ``dlogJ``); else the point's own
+    ``dlogJ``. Then :func:`_constitutive_point` with the velocity gradient C for every point."""
     n = J.shape[0]
     inv_dx = 1.0 / dx
     for b in prange(n_blocks):
         start, end = _block_bounds(n, n_blocks, b)
         for p in range(start, end):
-            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
-            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
-            acc = 0.0
-            for i in range(3):
-                wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
-                for j in range(3):
-                    wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
-                    acc += wx * wz * grid_mv[ix + i, iz + j, 1]
-            dlogJ[p] = acc
-            J[p] *= _exp_small(acc)
+            if smooth:
+                ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
+                iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
+                acc = 0.0
+                for i in range(3):
+                    wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
+                    for j in range(3):
+                        wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
+                        acc += wx * wz * grid_mv[ix + i, iz + j, 1]
+                dlogJ[p] = acc
+            J[p] *= _exp_small(dlogJ[p])
             _constitutive_point(stress[p], C[p, 0, 0], C[p, 0, 1], C[p, 1, 0], C[p, 1, 1],
                                 J[p], dt, bulk, shear, mu_c)
 

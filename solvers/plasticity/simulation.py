@@ -143,7 +143,12 @@ falling linearly to 0 at sd = out dx; width 0 is a step, every node with sd < ou
 constrained. "step" is the default; "ramp" is the one-cell ramp of the first two sessions (the
 shipped glass-bead table was made with it). See Simulation.__init__."""
 
-FLIP = 0.8
+VOLUME_SMOOTHING = False
+"""Default of Simulation's ``volume_smoothing`` (J-bar). Off since session 3: with it alpha
+depended on the time step about twice as much (NOTES.md), and with the mirror walls and FLIP a
+settled bed passes the geostatic checks without it."""
+
+FLIP = 0.99
 """Default FLIP fraction of the point velocity update (0 is pure APIC). See Simulation.__init__."""
 
 
@@ -183,11 +188,14 @@ class Simulation:
         the part of its velocity the grid could not represent (0: APIC).
     contact_blend : {"step", "ramp"}
         How the intruder constraint ends outside the surface (:data:`CONTACT_BLENDS`).
+    volume_smoothing : bool
+        J-bar: replace each point's volume change per step by its kernel average over the
+        neighbouring points (NOTES.md says when it matters).
     """
 
     def __init__(self, bed, material, intruders=(), gravity=9.81, start="geostatic",
                  pressure_scale=None, elastic_strain=0.004, cfl=0.3, dt=None, threads=None,
-                 flip=FLIP, contact_blend="step"):
+                 flip=FLIP, contact_blend="step", volume_smoothing=VOLUME_SMOOTHING):
         if not isinstance(material, Material):
             raise InputError("material must be a solvers.plasticity.Material")
         if start not in ("geostatic", "ramp"):
@@ -208,13 +216,15 @@ class Simulation:
         self.blend = CONTACT_BLENDS[contact_blend]
         # Velocity transfer: APIC's grid -> points -> grid round trip drops the non-affine part
         # of the velocity field every step, a loss per step, so with APIC alone alpha kept
-        # rising as dt fell at fixed V (+4.6 % a halving with the step contact). A FLIP fraction
-        # keeps that part on the points: with 0.8 halving dt changes alpha by 1.5 +- 1.8 %, and
-        # 0.5 / 0.8 / 0.9 give the same alpha within 1.5 % (NOTES.md, session 3). 0.95 reads
-        # 4 % lower; pure FLIP is known to let point-level noise grow.
+        # rising as dt fell at fixed V. A FLIP fraction keeps that part on the points. Session 3
+        # (NOTES.md; 8 cells, 0.05 m/s, CFL 0.3 -> 0.075, i.e. dt / 4): APIC + ramp +12.2 %,
+        # APIC + step +9.9 %, FLIP 0.8 +5.1 %, FLIP 0.8 without J-bar +4.3 %, 0.95 without
+        # J-bar +2.1 %, 0.99 without J-bar +1.5 % (1.3 standard errors). Rankine stays within
+        # 4 % at every setting tried.
         if not 0.0 <= flip < 1.0:
             raise InputError(f"flip must be in [0, 1), got {flip}")
         self.flip = float(flip)
+        self.volume_smoothing = bool(volume_smoothing)
         self.intruders = list(intruders)
         self.g = float(gravity)
         self.start = start
@@ -392,14 +402,14 @@ class Simulation:
     def _g2p(self):
         K._g2p(self.x, self.v, self.C, self.mass, self.dlogJ, self.grid_v, self._grid_v_star,
                self.flip, self.origin, self.bed.dx, self.dt, self.threads, self.safe_lo,
-               self.safe_hi, self._status, self._grid_mv, self._buf_p)
+               self.safe_hi, self._status, self.volume_smoothing, self._grid_mv, self._buf_p)
         self._check()  # before anything reads the grid at the new positions
 
     def _constitutive_update(self):
         m = self.material
         K._constitutive_update(self.x, self.C, self.J, self.dlogJ, self.stress, self._grid_mv,
                                self.origin, self.bed.dx, self.dt, m.bulk, m.shear, m.mu_c,
-                               self.threads)
+                               self.threads, self.volume_smoothing)
 
     def step(self):
         """Advance one time step: P2G, grid update, G2P, constitutive update."""

@@ -20,7 +20,7 @@ def main(argv=None):
     ap.add_argument("--fixed-thickness", type=float, default=None)
     ap.add_argument("--threads", type=int, default=None)
     ap.add_argument("--speed", type=float, default=None,
-                    help="m/s (default: the production preset, extrapolated to zero speed)")
+                    help="m/s (default: the production preset)")
     a = ap.parse_args(argv)
     for name, b, g in (("alpha_z(0, pi/2)", 0.0, np.pi / 2), ("alpha(pi/2, 0)", np.pi / 2, 0.0)):
         print(f"{name}: cells/L  dx(mm)  thick(mm)  alpha_x (N/cm^3)     alpha_z (N/cm^3)     change   wall s")
