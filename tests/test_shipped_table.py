@@ -115,14 +115,12 @@ def test_mirror_symmetry_for_vertical_motion(table, beta_deg, gamma_deg):
 
 def test_recompute_an_entry_at_reduced_settings(table):
     """One entry recomputed from scratch with the 'quick' preset (8 instead of 12 cells per length,
-    travel 0.4 L), same medium, plate and zero-speed extrapolation, by the table's own case
-    function. The bound, 20 % of |alpha|, is set by the convergence study: alpha is first order in
-    dx and moves by ~12 % from 8 to 12 cells (solvers/plasticity/NOTES.md). The vertical plate
-    moving sideways is chosen because it is the case furthest from the bound when this was written
-    (13 % in |alpha|; (30, 90) deg gave 9 %)."""
+    travel 0.4 L), same medium, plate, speed and scheme, by the table's own case function. The
+    bound, 20 % of |alpha|, is set by the convergence study: alpha is first order in dx and moves
+    by 7-9 % from 8 to 12 cells (solvers/plasticity/NOTES.md). The vertical plate moving sideways
+    is the case the study measured."""
     stored, _ = _done(table, -90, 0)
-    settings = dict(table.settings, preset="quick", cells_per_length=8, travel=0.4,
-                    extrapolate_speed=True)
+    settings = dict(table.settings, preset="quick", cells_per_length=8, travel=0.4)
     result = plasticity_case(np.radians(-90.0), 0.0, **table.medium, **settings)
     fresh = np.array([result.alpha_x, result.alpha_z])
     assert np.linalg.norm(fresh - stored) <= 0.20 * np.linalg.norm(stored)

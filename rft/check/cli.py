@@ -259,7 +259,7 @@ def _add_granular(parser):
     g.add_argument("--margin", type=float, default=1.0,
                    help="grains around the body, in body extents")
     g.add_argument("--extrapolate-speed", action="store_true",
-                   help="forces extrapolated to zero speed from V and V/2 (as production tables)")
+                   help="forces extrapolated to zero speed from V and V/2 (for tables made so)")
     return g
 
 

@@ -71,8 +71,9 @@ class GranularMedium:
         Bins of the perimeter traction derived from the grid (0: none).
     extrapolate_speed : bool
         Extrapolate forces to zero speed from two runs (the motion's speed and half of it);
-        use it with tables made the same way (``rfp(..., extrapolate_speed=True)``, the
-        production preset's default).
+        use it with tables made the same way (``rfp(..., extrapolate_speed=True)``). Since
+        session 3 the solver's raw forces are flat in speed and the production tables are not
+        extrapolated.
     threads : int, optional
         Numba threads of each simulation (with ``NUMBA_NUM_THREADS=1`` small cases run far
         faster on a busy machine).

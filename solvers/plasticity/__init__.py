@@ -2,7 +2,8 @@
 
 The material is the seed paper's (constant friction ``mu_c``, critical density ``rho_c``,
 hypoelastic Jaumann trial stress, radial return at constant pressure, opening rule); the scheme is
-explicit MPM with quadratic B-splines and APIC transfers, numba kernels in :mod:`.kernels`.
+explicit MPM with quadratic B-splines and APIC transfers with a FLIP fraction, numba kernels in
+:mod:`.kernels`.
 
 Public API
 ----------
