@@ -12,8 +12,9 @@ metre of perimeter). By construction the bins sum to the part forces over the sa
 The at-rest grid-mass force is removed as the solver removes it from the part forces: the
 sensor is attached before ``settle`` and keeps the per-bin forces of the last
 ``REST_FRACTION`` of the settling steps (the solver's default ``rest_fraction``), whose mean is
-subtracted. Caveat: the contact is blended over about one cell outside the surface, so the
-traction is smeared over about ``dx`` along the perimeter. This reads the solver's grid arrays around its ``_grid_update``
+subtracted. Caveat: the contact acts on the nodes within half a cell of the surface, and the
+points they drag reach about a cell further, so the traction is smeared over about ``dx`` along
+the perimeter. This reads the solver's grid arrays around its ``_grid_update``
 step (an instance-level wrapper; the solver is not modified): a solver-side per-node force
 output would replace it.
 """

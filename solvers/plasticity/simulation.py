@@ -3,8 +3,8 @@
 The time step (:meth:`Simulation.step`) is, in order::
 
     P2G                  mass, APIC momentum and stress divergence to the grid
-    grid update          gravity, damping, intruder contact (blended over one cell), bed walls
-    G2P                  velocity and velocity gradient back, advect, update J
+    grid update          gravity, damping, intruder contact (nodes within half a cell), bed walls
+    G2P                  velocity (APIC + FLIP fraction) and velocity gradient back, advect, J
     constitutive update  seed Eq. S1/S2 (Jaumann trial stress, radial return, opening rule)
 
 Example
