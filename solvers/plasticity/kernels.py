@@ -445,7 +445,8 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_bloc
         n_out = 0
         n_nan = 0
         bb = buf[b]
-        bb[:, :, :] = 0.0
+        if smooth:  # the scatter buffer is only read for J-bar
+            bb[:, :, :] = 0.0
         for p in range(start, end):
             ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
             iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
