@@ -265,3 +265,24 @@ def test_plasticity_adapter(monkeypatch, tmp_path):
 
 def test_synthetic_scale():
     assert default_zeta(0.38, 1638.0, 9.81) == pytest.approx(4.36e5, rel=2e-3)
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_a_ctrl_c_swallowed_by_a_finaliser_is_still_seen():
+    """Python drops an exception raised in ``__del__`` (dask futures release themselves there):
+    the job's SIGINT watcher must still record the Ctrl-C, so the run loop can stop on it."""
+    from solvers.sweep.job import _watch_sigint
+
+    class SignalsWhileFinalised:
+        def __del__(self):
+            os.kill(os.getpid(), signal.SIGINT)  # the handler runs here; its exception is ignored
+
+    previous = signal.getsignal(signal.SIGINT)
+    seen, restore = _watch_sigint()
+    try:
+        SignalsWhileFinalised()  # created and finalised at once
+        time.sleep(0.01)
+    finally:
+        restore()
+    assert seen == [signal.SIGINT]
+    assert signal.getsignal(signal.SIGINT) is previous

@@ -14,8 +14,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import socket
 import sys
+import threading
 import time
 import traceback
 from dataclasses import dataclass
@@ -304,6 +306,7 @@ def _run(writer, todo, beta, gamma, medium, settings, case_function, starter, ho
     futures, ran, failed = {}, 0, 0  # future -> (i, j)
     bar = tqdm(total=len(todo), desc="cases", unit="case", disable=quiet, file=sys.stderr,
                dynamic_ncols=True)
+    interrupted, restore = _watch_sigint()
     try:
         for rank, (i, j) in enumerate(todo):
             future = client.submit(run_case, case_function, i, j, float(beta[i]),
@@ -325,16 +328,41 @@ def _run(writer, todo, beta, gamma, medium, settings, case_function, starter, ho
             bar.update(1)
             if on_case is not None:
                 on_case(rec)
+            if interrupted:  # the KeyboardInterrupt was swallowed (raised inside a __del__)
+                raise KeyboardInterrupt
     except KeyboardInterrupt:
         bar.close()
         _say(f"\ninterrupted: {ran} cases recorded this run; run the same command again to "
              f"resume", quiet=False)
         raise
     finally:
+        restore()
         bar.close()
         for thing in owned:
             _close(thing)
     return ran
+
+
+def _watch_sigint():
+    """Remember a Ctrl-C as well as raising KeyboardInterrupt.
+
+    Python ignores an exception raised inside a finaliser, and dask's ``Future.__del__`` runs
+    often in the main thread: a SIGINT landing there would be lost and the job would run on.
+    Returns (a list that is non-empty once SIGINT arrived, a function restoring the old handler).
+    """
+    seen = []
+    if threading.current_thread() is not threading.main_thread():
+        return seen, lambda: None
+    previous = signal.getsignal(signal.SIGINT)
+    if not callable(previous):  # SIG_IGN (Ctrl-C ignored) or SIG_DFL: leave it alone
+        return seen, lambda: None
+
+    def handler(signum, frame):
+        seen.append(signum)
+        previous(signum, frame)
+
+    signal.signal(signal.SIGINT, handler)
+    return seen, lambda: signal.signal(signal.SIGINT, previous)
 
 
 def _close(thing):
