@@ -189,8 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="rft-demo", help="folder for the demo's outputs")
     demo.set_defaults(func=_cmd_demo)
 
-    sub.add_parser("tables", help="RFP tables: generate, show, fit, plot (see `rft tables -h`)",
-                   add_help=False)
+    sub.add_parser("tables", help="RFP tables: generate, show, fit, compare, plot, symmetrize "
+                   "(see `rft tables -h`)", add_help=False)
     sub.add_parser("check", help="superposition and RFT checks against direct simulation "
                    "(see `rft check -h`)", add_help=False)
     sub.add_parser("mpm", help="plasticity solver: runs and pictures (see `rft mpm -h`)",

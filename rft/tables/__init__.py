@@ -4,7 +4,10 @@
   (:func:`read_table`, :func:`create_table`, :class:`RFPTable`, :class:`TableError`);
 * :mod:`rft.tables.fit` -- least-squares fit of a table to the Li 2013 Fourier form;
 * :mod:`rft.tables.plot` -- alpha_x / alpha_z maps next to the Li generic fit;
-* :mod:`rft.tables.cli` -- ``rft tables show | fit | compare | plot | list``;
+* :mod:`rft.tables.compare` -- a table against the Li generic fit (RMS, zero contours, ratios);
+* :mod:`rft.tables.symmetry` -- the law's half-turn and mirror symmetries on a grid
+  (:func:`grid_orbits`) and tables averaged to obey them exactly (:func:`symmetrize`);
+* :mod:`rft.tables.cli` -- ``rft tables show | fit | compare | plot | symmetrize | list``;
 * :func:`find_table` -- shipped tables by name (the repository's top-level ``tables/`` folder).
 
 The table backend is :class:`rft.backends.table.TableBackend`; the generation job is
@@ -19,6 +22,9 @@ _LAZY = {
     "read_table": "rft.tables.schema",
     "create_table": "rft.tables.schema",
     "write_table": "rft.tables.schema",
+    "save_table": "rft.tables.schema",
+    "grid_orbits": "rft.tables.symmetry",
+    "symmetrize": "rft.tables.symmetry",
     "angle_grid": "rft.tables.schema",
     "find_table": "rft.tables.shipped",
     "shipped_tables": "rft.tables.shipped",

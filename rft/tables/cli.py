@@ -4,6 +4,7 @@
     rft tables fit FILE [--json]
     rft tables compare FILE [--json]
     rft tables plot FILE -o FIG.png [--dpi N]
+    rft tables symmetrize IN OUT [--overwrite] [--json]
     rft tables list
 
 ``rft tables generate`` runs the solvers, so it lives in :mod:`solvers.sweep.cli`; the ``rft``
@@ -90,6 +91,26 @@ def _cmd_plot(args) -> int:
     return 0
 
 
+def _cmd_symmetrize(args) -> int:
+    from rft.tables.symmetry import symmetrize_file
+
+    table = symmetrize_file(args.input, args.output, overwrite=args.overwrite)
+    keys = ("symmetry_orbits", "symmetry_zero_alpha_x", "symmetry_filled",
+            "symmetry_max_asymmetry", "symmetry_max_asymmetry_at")
+    if args.json:
+        print(json.dumps({"input": args.input, "output": args.output,
+                          **{k: table.attrs[k] for k in keys}}))
+        return 0
+    a = table.attrs
+    print(f"wrote {args.output}: {args.input} averaged over {a['symmetry_orbits']} orbits of "
+          f"the half-turn and mirror symmetries ({a['symmetry_zero_alpha_x']} with alpha_x = 0, "
+          f"{a['symmetry_filled']} cases filled by symmetry)")
+    print(f"  largest asymmetry: {a['symmetry_max_asymmetry']:.3g} standard errors, "
+          f"{a['symmetry_max_asymmetry_at']}")
+    print("  measured values kept in raw_alpha, raw_stderr, raw_status")
+    return 0
+
+
 def _cmd_list(args) -> int:
     from rft.tables.shipped import search_path, shipped_tables
 
@@ -133,6 +154,14 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("-o", "--output", required=True, metavar="FIG.png", help="image file")
     plot.add_argument("--dpi", type=int, default=150, help="image resolution (dots per inch)")
     plot.set_defaults(func=_cmd_plot)
+
+    sym = sub.add_parser("symmetrize", help="average each orbit of the plate's half-turn and "
+                         "mirror symmetries into a new table", formatter_class=HELP_FORMAT)
+    sym.add_argument("input", metavar="IN", help="table file")
+    sym.add_argument("output", metavar="OUT", help="new table file")
+    sym.add_argument("--overwrite", action="store_true", help="replace OUT if it exists")
+    sym.add_argument("--json", action="store_true", help="print JSON")
+    sym.set_defaults(func=_cmd_symmetrize)
 
     listing = sub.add_parser("list", help="shipped tables (names for TableBackend(name=...))",
                              formatter_class=HELP_FORMAT)

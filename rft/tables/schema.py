@@ -64,7 +64,7 @@ import numpy as np
 __all__ = ["SCHEMA", "SCHEMA_VERSION", "PENDING", "DONE", "FAILED", "STATUS_NAMES",
            "PLAUSIBLE_RHO_G", "DISSIPATION_TOL", "TableError", "TableBusy", "RFPTable",
            "TableWriter", "angle_grid", "create_table", "read_table", "write_table",
-           "upgrade_table", "table_lock", "case_problem", "provenance"]
+           "save_table", "upgrade_table", "table_lock", "case_problem", "provenance"]
 
 SCHEMA = "granular-rft/rfp-table"
 SCHEMA_VERSION = 2
@@ -178,6 +178,9 @@ class RFPTable:
         All root attributes of the file.
     path : str or None
         Where it was read from.
+    extra : dict
+        Further root datasets of the file by name (a derived table keeps its inputs there, e.g.
+        ``raw_alpha`` of :func:`rft.tables.symmetry.symmetrize`); not part of the schema.
     """
 
     beta: np.ndarray
@@ -192,6 +195,7 @@ class RFPTable:
     settings: dict
     attrs: dict = field(default_factory=dict)
     path: str | None = None
+    extra: dict = field(default_factory=dict)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -465,11 +469,17 @@ def create_table(path, beta, gamma, *, medium: dict, settings: dict, case_functi
     path = Path(path)
     if path.exists() and not overwrite:
         raise FileExistsError(f"{path} exists (pass overwrite=True to replace it)")
-    # Written under a temporary name and renamed when complete: a job killed while creating
-    # the file leaves no half-made table behind.
+    with _replaced_when_done(path) as partial:
+        _write_new(partial, beta, gamma, medium, settings_json, settings, case_function, attrs)
+
+
+@contextlib.contextmanager
+def _replaced_when_done(path: Path):
+    """A temporary name beside ``path``, renamed to it when the block ends without an error:
+    a job killed while writing the file leaves no half-made table behind."""
     partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
     try:
-        _write_new(partial, beta, gamma, medium, settings_json, settings, case_function, attrs)
+        yield partial
         os.replace(partial, path)
     finally:
         partial.unlink(missing_ok=True)
@@ -593,8 +603,7 @@ def upgrade_table(path, out=None) -> bool:
                 return False
             raw = {name: f[name][()] for name in _DATASETS if name != "component"}
         settings = json.loads(_attr(attrs["settings"]))
-        partial = out.with_name(f".{out.name}.{os.getpid()}.partial")
-        try:
+        with _replaced_when_done(out) as partial:
             _write_new(partial, raw["beta"], raw["gamma"],
                        {k: _attr(attrs[k]) for k in ("mu_c", "rho_c", "g")},
                        _attr(attrs["settings"]), settings, _attr(attrs.get("case_function", "")),
@@ -606,10 +615,63 @@ def upgrade_table(path, out=None) -> bool:
                 f.attrs["schema_version"] = SCHEMA_VERSION
                 f.attrs["upgraded"] = (f"{_now()}: schema 1 -> {SCHEMA_VERSION} (fletcher32 "
                                        f"checksums added; values unchanged)")
-            os.replace(partial, out)
-        finally:
-            partial.unlink(missing_ok=True)
     return True
+
+
+def save_table(table: RFPTable, path, *, overwrite: bool = False) -> None:
+    """Write an in-memory table (a derived one, e.g. symmetrised) as a new file of this schema.
+
+    Every case keeps its status; the root attributes are ``table.attrs`` (so a derived table
+    keeps the provenance of the job that computed it) with ``schema_version`` the current one
+    and ``modified`` now; each dataset of ``table.extra`` is written beside the schema's own,
+    checksummed, with the angle axes attached when its shape starts with (nb, ng). The file is
+    written under a temporary name and renamed when complete, holding :func:`table_lock`.
+
+    Parameters
+    ----------
+    table : RFPTable
+        A valid table (:meth:`RFPTable.validate`).
+    path : str or path-like
+        New HDF5 file.
+    overwrite : bool
+        Replace an existing file; otherwise an existing file is an error.
+
+    Raises
+    ------
+    TableError
+        The table is not valid.
+    FileExistsError
+        ``path`` exists and ``overwrite`` is false.
+    """
+    import h5py
+
+    table.validate()
+    path = Path(path)
+    reserved = [name for name in table.extra if name in _DATASETS]
+    if reserved:
+        raise ValueError(f"extra datasets may not take the schema's names: {reserved}")
+    with table_lock(path):
+        if path.exists() and not overwrite:
+            raise FileExistsError(f"{path} exists (pass overwrite=True to replace it)")
+        attrs = {key: value for key, value in table.attrs.items() if value is not None}
+        with _replaced_when_done(path) as partial:
+            _write_new(partial, table.beta, table.gamma, table.medium,
+                       _canonical(table.settings), table.settings,
+                       str(table.attrs.get("case_function", "")), None)
+            with h5py.File(partial, "r+") as f:
+                for name in ("alpha", "stderr", "status", "wall_time", "attempts"):
+                    f[name][...] = getattr(table, name)
+                f["error"][...] = np.array([str(e).encode("utf-8", "replace")[:ERROR_LENGTH]
+                                            for e in table.error.ravel()],
+                                           dtype=f"S{ERROR_LENGTH}").reshape(table.shape)
+                scales = [f["beta"], f["gamma"], f["component"]]
+                for name, values in table.extra.items():
+                    values = np.asarray(values)
+                    d = _checked(f, name, values)
+                    if values.shape[:2] == table.shape:
+                        _attach(d, scales[:values.ndim])
+                f.attrs.update(attrs)
+                f.attrs.update(schema_version=SCHEMA_VERSION, modified=_now())
 
 
 class TableWriter:
@@ -845,9 +907,11 @@ def _read_open(f, path) -> RFPTable:
     alpha, stderr = np.asarray(data["alpha"], float), np.asarray(data["stderr"], float)
     # An interrupted recording leaves numbers in a pending case: not confirmed, so not data.
     alpha[status == PENDING], stderr[status == PENDING] = np.nan, np.nan
+    extra = {name: f[name][()] for name in f
+             if name not in _DATASETS and isinstance(f[name], h5py.Dataset)}
     return RFPTable(beta=np.asarray(data["beta"], float), gamma=np.asarray(data["gamma"], float),
                     alpha=alpha, stderr=stderr, status=status, error=error,
                     wall_time=np.asarray(data["wall_time"], float),
                     attempts=np.asarray(data["attempts"]),
                     medium={k: attrs[k] for k in ("mu_c", "rho_c", "g")},
-                    settings=settings, attrs=attrs, path=str(path))
+                    settings=settings, attrs=attrs, path=str(path), extra=extra)
