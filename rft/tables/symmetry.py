@@ -229,7 +229,8 @@ def symmetrize(table):
         ``symmetry_orbits``, ``symmetry_zero_alpha_x`` (orbits where alpha_x is 0),
         ``symmetry_filled`` (cases filled from their orbit), ``symmetry_max_asymmetry``
         (the largest disagreement between members, or of alpha_x from 0 where it must vanish,
-        in units of its standard error; NaN where errors are unknown),
+        in units of its standard error; comparisons whose errors are unknown are left out, and
+        it is NaN when all are),
         ``symmetry_max_asymmetry_at`` (which component at which angles) and
         ``symmetry_git_commit`` (this code). ``path`` is None.
 
@@ -281,13 +282,17 @@ def symmetrize(table):
 
 
 def _largest(found):
-    """The largest known asymmetry and where; NaN when every error is unknown."""
+    """The largest asymmetry with a known error, and where (saying how many had none)."""
     known = [item for item in found if not math.isnan(item[0])]
-    if known:
-        return max(known, key=lambda item: item[0])
-    if found:
+    unknown = len(found) - len(known)
+    if not found:
+        return math.nan, "nothing to compare: no orbit with two done members or a zero alpha_x"
+    if not known:
         return math.nan, "unknown: the members' standard errors are NaN"
-    return math.nan, "nothing to compare: no orbit with two done members or a zero alpha_x"
+    value, where = max(known, key=lambda item: item[0])
+    if unknown:
+        where += f" ({unknown} of {len(found)} comparisons without a known error left out)"
+    return value, where
 
 
 def symmetrize_file(path, out, *, overwrite: bool = False):
