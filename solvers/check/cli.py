@@ -48,11 +48,21 @@ def _granular_backend(args):
     return None
 
 
-def table_resolution(args):
-    """Fill ``args.dx`` and ``args.thickness`` from the table's solver settings where not given.
+# A table plate's thickness when its settings record None: the solver's default for the table's
+# contact model (solvers.plasticity.rfp: zero with the field contact, 2.5 cells with the node
+# contact). A table whose settings name no contact model predates the field contact: node.
+NODE_CONTACT_THICKNESS_CELLS = 2.5
 
-    The direct simulations then run on the table's grid (its plate length / cells per length)
-    with plates as thick as the table's (2.5 cells, the solver's default), in its material.
+
+def table_resolution(args):
+    """Fill ``args.dx``, ``args.thickness`` and ``args.contact_model`` from the table where not
+    given.
+
+    The direct simulations then run on the table's grid (its plate length / cells per length),
+    with the table's contact model and with plates as thick as the table's: the recorded
+    thickness, or where it is None the solver's default for that contact model (zero-thickness
+    plates with the field contact, 2.5 cells with the node contact). Without a table: dx 0.005 m,
+    the field contact and zero-thickness plates.
     """
     settings, medium = {}, {}
     if args.table:
@@ -65,9 +75,15 @@ def table_resolution(args):
             args.dx = float(settings["length"]) / float(settings["cells_per_length"])
         else:
             args.dx = 0.005
+    if getattr(args, "contact_model", None) is None:
+        args.contact_model = settings.get("contact_model", "node" if settings else "field")
     if getattr(args, "thickness", "absent") is None:
         thickness = settings.get("thickness")
-        args.thickness = 2.5 * args.dx if thickness is None else float(thickness)
+        if thickness is not None:
+            args.thickness = float(thickness)
+        else:
+            args.thickness = (0.0 if args.contact_model == "field"
+                              else NODE_CONTACT_THICKNESS_CELLS * args.dx)
     return medium
 
 
@@ -83,6 +99,7 @@ def granular_medium(args):
         material = Material(mu_c=float(medium["mu_c"]), rho_c=float(medium["rho_c"]))
     return GranularMedium(material=material, dx=args.dx, travel=args.travel,
                           margin=args.margin, backend=_granular_backend(args),
+                          contact_model=args.contact_model,
                           perimeter_bins=args.perimeter_bins, threads=args.threads,
                           extrapolate_speed=args.extrapolate_speed)
 
@@ -183,8 +200,8 @@ def _fmt(value):
     return "-" if value is None else f"{100 * value:.1f} %"
 
 
-GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "travel", "margin", "extrapolate_speed", "length",
-                 "thickness", "depth", "radius", "split", "perimeter_bins", "phi_step",
+GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "contact_model", "travel", "margin",
+                 "extrapolate_speed", "length", "thickness", "depth", "radius", "split", "perimeter_bins", "phi_step",
                  "directions", "sizes")
 VISCOUS_KEYS = ("n", "eta", "viscous_depth", "unbounded", "alignment", "patch_side",
                 "phi_step")
@@ -211,7 +228,7 @@ def _cmd_scaling(args) -> int:
 
     table_resolution(args)
     scaling = garden_hoe_scaling(_floats(args.sizes), dx=args.dx, backend=_granular_backend(args),
-                                 threads=args.threads)
+                                 threads=args.threads, contact_model=args.contact_model)
     for medium, s in scaling.items():
         print(f"{medium:>22}: L = {s['sizes_m']} m, F = {np.round(s['force'], 5).tolist()} "
               f"{s['unit']}, exponent {s['exponent']:.3f} (expected {s['expected']})")
@@ -261,6 +278,10 @@ def _add_granular(parser):
     g.add_argument("--dx", type=float, default=None,
                    help="grid spacing (m); None: the table's (plate length / cells per "
                         "length), else 0.005")
+    g.add_argument("--contact-model", choices=("field", "node"), default=None,
+                   help="the solver's contact model (Simulation(contact_model=...)); None: the "
+                        "table's (a table that records none predates the field contact: node), "
+                        "else field")
     g.add_argument("--travel", type=float, default=0.02, help="distance moved (m)")
     g.add_argument("--threads", type=int, default=None, help="numba threads per simulation")
     g.add_argument("--margin", type=float, default=1.0,
@@ -290,7 +311,9 @@ def build_parser() -> argparse.ArgumentParser:
     g = _add_granular(run)
     g.add_argument("--length", type=float, default=0.0762, help="V wing length (m)")
     g.add_argument("--thickness", type=float, default=None,
-                   help="V wing thickness (m); None: the table's plates' (2.5 dx)")
+                   help="V wing thickness (m), 0 for zero-thickness wings; None: the table's "
+                        "plates' (its recorded thickness, else its contact model's default: 0 "
+                        "with the field contact, 2.5 dx with the node contact)")
     g.add_argument("--depth", type=float, default=0.15, help="body centroid depth (m)")
     g.add_argument("--radius", type=float, default=0.03,
                    help="circle radius / diamond half-diagonal (m)")

@@ -69,6 +69,10 @@ class GranularMedium:
         Or any backend directly.
     perimeter_bins : int
         Bins of the perimeter traction derived from the grid (0: none).
+    contact_model : {"field", "node"}
+        The solver's body contact (``solvers.plasticity.Simulation``); use the table's. The
+        field contact takes zero-thickness plates (``Plate(length, 0.0)``, a ``Segment``); the
+        node contact needs parts at least 2 cells thick.
     extrapolate_speed : bool
         Extrapolate forces to zero speed from two runs (the motion's speed and half of it);
         use it with tables made the same way (``rfp(..., extrapolate_speed=True)``). Since
@@ -90,6 +94,7 @@ class GranularMedium:
     table: object = None
     backend: object = None
     perimeter_bins: int = 0
+    contact_model: str = "field"
     threads: int | None = None
     extrapolate_speed: bool = False
     record_every: int = 10
@@ -165,7 +170,8 @@ class GranularMedium:
         body = Intruder(Union(shapes), position=tuple(motion.position + shift),
                         angle=motion.orientation, velocity=tuple(motion.velocity),
                         omega=motion.angular_velocity, name="body")
-        sim = Simulation(bed, self.material, [body], threads=self.threads)
+        sim = Simulation(bed, self.material, [body], threads=self.threads,
+                         contact_model=self.contact_model)
         speed = float(np.linalg.norm(motion.velocity))
         duration = self.travel / speed + 0.5 * body.ramp_time
         window_t0 = self.window_start * self.travel / speed + 0.5 * body.ramp_time
@@ -192,7 +198,8 @@ class GranularMedium:
                 "window_time_s": list(window), "bed": [bed.width, bed.height],
                 "n_points": len(sim.x), "steps": sim.step_count, "ppc": self.ppc,
                 "material": {"mu_c": m.mu_c, "rho_c": m.rho_c, "E": m.E, "nu": m.nu},
-                "rest_force": sim.rest_force.tolist(), "bed_frame": (bed, shift)}
+                "rest_force": sim.rest_force.tolist(), "contact_model": self.contact_model,
+                "bed_frame": (bed, shift)}
         perimeter = None if sensor is None else sensor.result(shift)
         return SimulatedForces(part_forces=np.array(forces), stderr=np.array(errors),
                                position=mean_pos, perimeter=perimeter, meta=meta)

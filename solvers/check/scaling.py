@@ -61,7 +61,7 @@ def viscous_hoe_scaling(results_file=None) -> dict:
 
 
 def garden_hoe_scaling(sizes, *, dx=0.004, thickness_ratio=None, backend=None, threads=None,
-                       travel_fraction=0.25) -> dict:
+                       travel_fraction=0.25, contact_model="field") -> dict:
     """Granular hoe force per width against L (MPM and, with a backend, RFT) and the viscous
     results of the Stokes study.
 
@@ -80,6 +80,8 @@ def garden_hoe_scaling(sizes, *, dx=0.004, thickness_ratio=None, backend=None, t
         RFT law for the plane-strain prediction.
     travel_fraction : float
         Distance pushed, as a fraction of L.
+    contact_model : {"field", "node"}
+        The solver's body contact (:class:`solvers.check.media.GranularMedium`).
 
     Returns
     -------
@@ -93,7 +95,7 @@ def garden_hoe_scaling(sizes, *, dx=0.004, thickness_ratio=None, backend=None, t
     results = []
     for length in sizes:
         medium = GranularMedium(dx=dx, travel=travel_fraction * length, backend=backend,
-                                threads=threads)
+                                threads=threads, contact_model=contact_model)
         results.append(check_case(hoe_case(length, ratio * length), medium))
     direct = [float(np.linalg.norm(r.force)) for r in results]
     out = {"granular (plane strain, MPM)": {
