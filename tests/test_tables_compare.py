@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -81,3 +82,94 @@ def test_a_table_without_a_positive_zeta_is_refused(tmp_path):
         compare_with_li(path)
     with pytest.raises(ValueError, match="needs a positive number"):
         compare_with_li(read_table(path, validate=False))
+
+
+# Li's generic fit at the landmarks, as published (docs: Li, Zhang & Goldman 2013, checked values
+# of the generic fit; alpha_z(90, 90) by hand from the coefficients: A00 - A10 - B11 + B01 - Bm11
+# = 0.206 - 0.169 - 0.212 + 0.358 - 0.055 = 0.128), to their three decimals.
+LI_LANDMARKS = {"alpha_z(0, -90)": -0.25, "alpha_x(90, 0)": 0.370, "alpha_z(90, 0)": 0.037,
+                "alpha_x(0, 0)": 0.136, "alpha_z(0, 0)": 0.375, "alpha_z(90, 90)": 0.128,
+                "alpha_x(0, 90)": 0.0}
+
+
+def test_landmarks_of_the_li_table_are_li_s_published_values(tmp_path):
+    path = tmp_path / "li.h5"
+    li_table(path, step=15.0)
+    c = compare_with_li(path)
+    assert set(c.landmarks) == set(LI_LANDMARKS)
+    for name, published in LI_LANDMARKS.items():
+        got = c.landmarks[name]
+        assert got["li"] == pytest.approx(published, abs=6e-4)
+        assert got["table"] == pytest.approx(got["li"], rel=1e-12, abs=1e-15)
+        assert math.isnan(got["stderr"])  # li_table stores no errors
+
+
+def test_landmarks_read_the_table_s_own_cases_with_their_errors(tmp_path):
+    beta, gamma = angle_grid(15.0, 15.0)
+    values = li_values(beta, gamma)
+    stderr = np.full(values.shape, 0.001 * ZETA)
+    i0, j0, i90 = 6, 6, 12  # beta 0, gamma 0, beta 90
+    values[i0, j0] = (0.2 * ZETA, 0.05 * ZETA)  # a dragged plate with little lift
+    stderr[i0, j0] = (0.01 * ZETA, 0.02 * ZETA)
+    values[i90, 12, 1] = 0.5 * ZETA  # edge-on plate pushed down: too much force
+    path = tmp_path / "t.h5"
+    write_table(path, beta, gamma, values, medium=MEDIUM, settings={}, stderr=stderr)
+    c = compare_with_li(path)
+    assert c.landmarks["alpha_x(0, 0)"]["table"] == pytest.approx(0.2)
+    assert c.landmarks["alpha_z(0, 0)"]["table"] == pytest.approx(0.05)
+    assert c.landmarks["alpha_z(0, 0)"]["stderr"] == pytest.approx(0.02)
+    assert c.landmarks["alpha_z(90, 90)"]["table"] == pytest.approx(0.5)
+    assert c.landmarks["alpha_z(90, 90)"]["li"] == pytest.approx(0.128, abs=6e-4)
+
+
+def test_landmarks_between_grid_points_are_interpolated(tmp_path):
+    beta, gamma = angle_grid(20.0, 20.0)  # beta = 0 and gamma = 0 are not grid angles
+    path = tmp_path / "li20.h5"
+    write_table(path, beta, gamma, li_values(beta, gamma), medium=MEDIUM, settings={})
+    c = compare_with_li(path)
+    for name, got in c.landmarks.items():
+        assert math.isnan(got["stderr"])
+        # bilinear between 20 deg samples of a smooth law: within a few hundredths of zeta
+        assert got["table"] == pytest.approx(got["li"], abs=0.05), name
+
+
+def test_contour_offset_of_a_table_shifted_in_gamma(tmp_path):
+    """alpha_z(b, g) = Li_z(b, g - 15 deg) on a 15 deg grid: the sampled line is Li's shifted by
+    one step, so each row's crossing (linear between samples) moves up by exactly 15 deg."""
+    from rft.backends.li2013 import rfp as li_rfp
+
+    beta, gamma = angle_grid(15.0, 15.0)
+    values = li_values(beta, gamma)
+    b, g = np.meshgrid(beta, gamma, indexing="ij")
+    values[..., 1] = ZETA * li_rfp(b, g - math.radians(15.0))[1]
+    values[6, 12, 1] = ZETA  # keep zeta = alpha_z(0, 90) the same
+    path = tmp_path / "shift.h5"
+    write_table(path, beta, gamma, values, medium=MEDIUM, settings={})
+    c = compare_with_li(read_table(path))
+    gamma_deg = np.degrees(gamma)
+    li_z = li_values(beta, gamma)[..., 1]
+    # rows whose Li crossing, moved up one step, is still inside the grid
+    expected = [float(np.round(np.degrees(beta[i]))) for i in range(beta.size)
+                if [x for x in zero_crossings(li_z[i], gamma_deg) if x + 15.0 < 90.0]]
+    assert len(expected) >= 10
+    offsets = dict(c.offsets["z"])
+    assert sorted(offsets) == sorted(expected)
+    for bd in expected:
+        assert offsets[bd] == pytest.approx(15.0, abs=1e-9), bd
+    low, mean, high = c.offset_range("z")
+    assert low == pytest.approx(15.0, abs=1e-9) and high == pytest.approx(15.0, abs=1e-9)
+    assert max(abs(o) for _, o in c.offsets["x"]) < 1e-9  # alpha_x is Li's
+
+
+def test_cli_compare_prints_the_contour_offset_and_the_ratios(tmp_path, capsys):
+    path = tmp_path / "li.h5"
+    li_table(path, step=15.0)
+    assert main(["compare", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "alpha_z zero contour, table - Li: +0.0 to +0.0 deg" in text
+    assert re.search(r"alpha_z\(0, 0\) +0\.375 +\|  0\.375", text)
+    assert re.search(r"alpha_z\(90, 90\) +0\.128 +\|  0\.128", text)
+    assert main(["compare", str(path), "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["landmarks"]["alpha_z(0, 0)"]["li"] == pytest.approx(0.375, abs=6e-4)
+    assert data["contour_offset_range_deg"]["z"] == pytest.approx([0.0, 0.0, 0.0], abs=1e-9)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 __all__ = ["main", "build_parser"]
@@ -73,6 +74,15 @@ def _cmd_compare(args) -> int:
               f"opposite signs (|value| > {c.sign_tolerance}) at {len(c.sign_differs[name])} "
               f"cases" + (": " + " ".join(f"({b:g},{g:g})" for b, g in c.sign_differs[name])
                           if c.sign_differs[name] else ""))
+    for name in ("z", "x"):
+        low, mean, high = c.offset_range(name)
+        rows = len({b for b, _ in c.offsets[name]})
+        print(f"  alpha_{name} zero contour, table - Li: {low:+.1f} to {high:+.1f} deg of gamma "
+              f"(mean {mean:+.1f}) over {rows} beta rows")
+    print("  ratios to zeta, table | Li:")
+    for name, v in c.landmarks.items():
+        error = f" +- {v['stderr']:.3f}" if math.isfinite(v["stderr"]) else ""
+        print(f"    {name:16s} {v['table']:7.3f}{error:9s} | {v['li']:6.3f}")
     print("  zero crossings along gamma (deg), table | Li:")
     for name in ("x", "z"):
         for beta, mine, li in c.crossings[name]:

@@ -2,13 +2,18 @@
 
 Li's generic fit is normalised to alpha_z(0, pi/2) = 1, so a table is compared with it after
 dividing by its own zeta = alpha_z(0, pi/2) (:func:`rft.tables.plot.reference_scale`): only the
-shape of the force law is compared, as in the seed paper's Fig. 2. Three figures come out:
+shape of the force law is compared, as in the seed paper's Fig. 2. What comes out:
 
 * zeta itself (N/m^3), the medium's scale;
 * the RMS over the table's done cases of alpha/zeta - Li, per component (dimensionless);
 * where the zero contours differ: the cases in which the table and the fit have opposite signs
-  (ignoring values within ``sign_tolerance`` of zero, where a sign means nothing), and, along each
-  beta row, the gamma at which each component changes sign in the table and in the fit.
+  (ignoring values within ``sign_tolerance`` of zero, where a sign means nothing), along each
+  beta row the gamma at which each component changes sign in the table and in the fit, and the
+  contour's offset (table minus Li, degrees of gamma; positive: the table's contour is higher);
+* the landmark ratios to zeta, table against Li (:data:`LANDMARKS`): the plate pulled straight
+  up, a vertical plate dragged, a horizontal plate dragged (alpha_z(0, 0) is drag-induced lift,
+  Li 0.375), a vertical plate pushed edge-on (alpha_z(90, 90), Li 0.13), and alpha_x(0, 90),
+  which the mirror symmetry makes zero.
 """
 
 from __future__ import annotations
@@ -18,9 +23,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["LiComparison", "compare_with_li", "zero_crossings"]
+__all__ = ["LiComparison", "compare_with_li", "zero_crossings", "contour_offsets", "LANDMARKS"]
 
 COMPONENTS = ("x", "z")
+#: Landmark ratios alpha / zeta: name -> (component index, beta deg, gamma deg).
+LANDMARKS = {
+    "alpha_z(0, -90)": (1, 0.0, -90.0),    # plate pulled straight up (Li -0.25)
+    "alpha_x(90, 0)": (0, 90.0, 0.0),      # vertical plate dragged (Li 0.370)
+    "alpha_z(90, 0)": (1, 90.0, 0.0),      # (Li 0.037)
+    "alpha_x(0, 0)": (0, 0.0, 0.0),        # horizontal plate dragged (Li 0.136)
+    "alpha_z(0, 0)": (1, 0.0, 0.0),        # drag-induced lift (Li 0.375)
+    "alpha_z(90, 90)": (1, 90.0, 90.0),    # vertical plate pushed edge-on (Li 0.128)
+    "alpha_x(0, 90)": (0, 0.0, 90.0),      # zero by the mirror symmetry
+}
 
 
 def zero_crossings(values, axis):
@@ -55,6 +70,59 @@ def zero_crossings(values, axis):
     return out
 
 
+def contour_offsets(crossings):
+    """Offsets of a component's zero contour from Li's, per beta row.
+
+    Parameters
+    ----------
+    crossings : list of (beta_deg, table_gammas_deg, li_gammas_deg)
+        As in :attr:`LiComparison.crossings`.
+
+    Returns
+    -------
+    list of (float, float)
+        ``(beta_deg, offset_deg)``: for each of Li's crossings on a row, the nearest crossing of
+        the table on that row minus Li's (positive: the table's contour is higher in gamma).
+        Rows where either has no crossing give nothing.
+    """
+    out = []
+    for beta, mine, li in crossings:
+        for c in li:
+            if mine:
+                out.append((beta, float(min(mine, key=lambda t: abs(t - c)) - c)))
+    return out
+
+
+def _at(table, beta_deg, gamma_deg):
+    """(alpha (2,), stderr (2,)) at an angle: the stored case on the grid, else bilinear
+    (NaN where a neighbouring case is missing)."""
+    from rft.tables.schema import DONE
+
+    b, g = math.radians(beta_deg), math.radians(gamma_deg)
+    i, j = int(np.argmin(np.abs(table.beta - b))), int(np.argmin(np.abs(table.gamma - g)))
+    if abs(table.beta[i] - b) < 1e-9 and abs(table.gamma[j] - g) < 1e-9:
+        if table.status[i, j] != DONE:
+            return np.full(2, np.nan), np.full(2, np.nan)
+        return table.alpha[i, j].copy(), table.stderr[i, j].copy()
+    from scipy.interpolate import RegularGridInterpolator
+
+    alpha = RegularGridInterpolator((table.beta, table.gamma), table.alpha)([[b, g]])[0]
+    return alpha, np.full(2, np.nan)
+
+
+def _landmarks(table, zeta):
+    """{name: {"table", "stderr", "li"}} of :data:`LANDMARKS`, ratios to zeta."""
+    from rft.backends.li2013 import rfp as li_rfp
+
+    out = {}
+    for name, (k, beta, gamma) in LANDMARKS.items():
+        alpha, stderr = _at(table, beta, gamma)
+        li = li_rfp(math.radians(beta), math.radians(gamma))[k]
+        out[name] = {"table": float(alpha[k] / zeta), "stderr": float(stderr[k] / zeta),
+                     "li": float(li)}
+    return out
+
+
 @dataclass
 class LiComparison:
     """A table next to the Li generic fit.
@@ -75,6 +143,11 @@ class LiComparison:
     crossings : dict
         Per component, a list over beta rows of ``(beta_deg, table_gammas_deg, li_gammas_deg)``:
         the zero crossings along gamma.
+    offsets : dict
+        Per component, :func:`contour_offsets` of its crossings: ``(beta_deg, offset_deg)``.
+    landmarks : dict
+        :data:`LANDMARKS` by name: ``{"table": alpha / zeta, "stderr": its standard error / zeta
+        (NaN if unknown or interpolated), "li": Li's value}``; NaN where the table has no case.
     n_points : int
         Done cases compared.
     sign_tolerance : float
@@ -86,8 +159,17 @@ class LiComparison:
     max_abs: dict
     sign_differs: dict
     crossings: dict
+    offsets: dict
+    landmarks: dict
     n_points: int
     sign_tolerance: float
+
+    def offset_range(self, component: str = "z"):
+        """(min, mean, max) of a component's contour offsets in degrees (NaN if none)."""
+        values = [o for _, o in self.offsets[component]]
+        if not values:
+            return math.nan, math.nan, math.nan
+        return min(values), float(np.mean(values)), max(values)
 
     def to_dict(self) -> dict:
         """JSON-ready summary."""
@@ -96,6 +178,9 @@ class LiComparison:
                 "sign_differs": {c: [list(p) for p in v] for c, v in self.sign_differs.items()},
                 "crossings": {c: [[b, list(t), list(li)] for b, t, li in rows]
                               for c, rows in self.crossings.items()},
+                "contour_offsets_deg": {c: [list(p) for p in v] for c, v in self.offsets.items()},
+                "contour_offset_range_deg": {c: list(self.offset_range(c)) for c in COMPONENTS},
+                "landmarks": {k: dict(v) for k, v in self.landmarks.items()},
                 "n_points": self.n_points, "sign_tolerance": self.sign_tolerance}
 
 
@@ -152,4 +237,6 @@ def compare_with_li(table, *, sign_tolerance: float = 0.02) -> LiComparison:
                            for i in range(table.beta.size)]
     return LiComparison(zeta=float(zeta), zeta_source=source, rms=rms, max_abs=max_abs,
                         sign_differs=sign_differs, crossings=crossings,
+                        offsets={c: contour_offsets(crossings[c]) for c in COMPONENTS},
+                        landmarks=_landmarks(table, zeta),
                         n_points=int(np.count_nonzero(done)), sign_tolerance=sign_tolerance)
