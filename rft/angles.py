@@ -32,6 +32,11 @@ The kernels never call trigonometric functions: the four cases give
 
 with ``|n_h| = sqrt(n_x^2 + n_y^2)`` and ``|v_h|`` likewise. The backends use these directly.
 
+Beta's sign cut: where ``n_r = 0`` and ``n_h != 0`` (the normal's horizontal part perpendicular
+to the horizontal motion) the four-case rule takes the ``n_r >= 0`` side, and a law of beta
+(Li's form) jumps from alpha(b) to alpha(-b). :func:`on_beta_cut` finds such elements (within
+``VERTICAL_RTOL |n_h|``); the Li-form backends give them the mean of the two sides.
+
 Two choices the reference leaves open, made here once:
 
 * "Vertical" means ``|v_h| <= VERTICAL_RTOL |v|`` (and ``|n_h| <= VERTICAL_RTOL`` for the
@@ -54,7 +59,7 @@ from numba import njit
 # rft.backends' package __init__ imports only the light base module: no import cycle.
 from rft.backends._validate import OK, _element_error, as_elements, raise_element_error
 
-__all__ = ["element_angles", "local_frame", "VERTICAL_RTOL"]
+__all__ = ["element_angles", "local_frame", "on_beta_cut", "VERTICAL_RTOL"]
 
 VERTICAL_RTOL = 1e-10
 
@@ -103,6 +108,34 @@ def _element_trig(nx, ny, nz, vx, vy, vz):
     cos_psi = abs(n_r) * inv_nh if nh > 0.0 else 1.0
     sin_psi = (n_theta if n_r >= 0.0 else -n_theta) * inv_nh
     return rx, ry, cos_b, sin_b, cos_g, sin_g, cos_psi, sin_psi
+
+
+@njit(**KERNEL_FLAGS, inline="always")
+def _on_beta_cut(nx, ny, rx, ry):
+    """Whether the normal lies on beta's sign cut: horizontal part perpendicular to r_hat.
+
+    ``n_r = 0`` with ``n_h != 0`` (within ``VERTICAL_RTOL |n_h|``, so that rounding in a mesh
+    built symmetric does not pick the side). The four-case rule gives such an element the beta
+    of the ``n_r >= 0`` side; the Li-form laws, whose value jumps there from alpha(b) to
+    alpha(-b), take the mean of the two sides (docs/conventions.md). Branch-free.
+    """
+    nh2 = nx * nx + ny * ny
+    n_r = nx * rx + ny * ry
+    return (nh2 > 0.0) & (n_r * n_r <= VERTICAL_RTOL * VERTICAL_RTOL * nh2)
+
+
+@njit(**KERNEL_FLAGS)
+def _cut_kernel(normals, velocities, out):
+    """_on_beta_cut of every element into out; returns (error code, index of first bad)."""
+    for i in range(normals.shape[0]):
+        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
+        vx, vy, vz = velocities[i, 0], velocities[i, 1], velocities[i, 2]
+        code = _element_error(nx, ny, nz, vx, vy, vz)
+        if code != OK:
+            return code, i
+        rx, ry, _, _, _, _, _, _ = _element_trig(nx, ny, nz, vx, vy, vz)
+        out[i] = _on_beta_cut(nx, ny, rx, ry)
+    return OK, -1
 
 
 @njit(**KERNEL_FLAGS)
@@ -173,6 +206,30 @@ def element_angles(normals, velocities):
     if single:
         return beta[0], gamma[0], psi[0]
     return beta, gamma, psi
+
+
+def on_beta_cut(normals, velocities):
+    """Whether elements lie on beta's sign cut (normal's horizontal part perpendicular to r_hat).
+
+    Parameters
+    ----------
+    normals : (m, 3) float
+        Outward unit normals, world frame (z up).
+    velocities : (m, 3) float
+        Element velocities, world frame, non-zero.
+
+    Returns
+    -------
+    cut : (m,) bool
+        ``|n_r| <= VERTICAL_RTOL |n_h|`` with ``n_h != 0``. There the four-case rule gives the
+        beta of the ``n_r >= 0`` side, and the Li-form backends (``li2013``, ``table``) use the
+        mean of their law's values at beta and -beta (docs/conventions.md).
+    """
+    n, v, single = as_elements(normals, velocities)
+    out = np.empty(n.shape[0], dtype=np.bool_)
+    code, index = _cut_kernel(n, v, out)
+    raise_element_error(code, index, n, v)
+    return bool(out[0]) if single else out
 
 
 def local_frame(normals, velocities):

@@ -54,10 +54,14 @@ def leading_elements(m, rng):
 
 def alpha_reference(normals, velocities, rfp):
     """Slow numpy oracle of a table backend's alpha: angles and frame from rft.angles, the law
-    rfp(beta, gamma) -> (alpha_x, alpha_z), traction -alpha_x r_hat + alpha_z z_hat."""
-    from rft.angles import element_angles, local_frame
+    rfp(beta, gamma) -> (alpha_x, alpha_z), traction -alpha_x r_hat + alpha_z z_hat; on beta's
+    sign cut (rft.angles.on_beta_cut) the mean of the law at beta and -beta."""
+    from rft.angles import element_angles, local_frame, on_beta_cut
 
     beta, gamma, _ = element_angles(normals, velocities)
     r_hat, _, z_hat = local_frame(normals, velocities)
     ax, az = rfp(beta, gamma)
+    cut = on_beta_cut(normals, velocities)
+    mx, mz = rfp(-beta, gamma)
+    ax, az = np.where(cut, 0.5 * (ax + mx), ax), np.where(cut, 0.5 * (az + mz), az)
     return -ax[:, None] * r_hat + az[:, None] * z_hat

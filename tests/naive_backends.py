@@ -81,12 +81,39 @@ def li2013_components(beta, gamma, c=LI_GENERIC, bug=None):
     return alpha_x, alpha_z
 
 
+def on_beta_cut(n, v):
+    """Whether the normal's horizontal part is perpendicular to r_hat (beta's sign cut)."""
+    r_hat, _ = frame(n, v)
+    n_h = math.hypot(n[0], n[1])
+    return n_h > 0.0 and abs(float(np.dot(n, r_hat))) <= VERTICAL_RTOL * n_h
+
+
+def cut_elements():
+    """(m, 3) normals and velocities of leading elements on beta's sign cut: motion in the x-z
+    plane, normals in the y-z plane (n_r = 0 exactly), bottom faces moving down and top faces
+    moving up."""
+    tilts = np.radians([10.0, 35.0, 60.0, 80.0])
+    n = np.array([[0.0, s * math.sin(t), -math.cos(t)] for t in tilts for s in (1.0, -1.0)])
+    v = np.array([[1.0, 0.0, -d] for d in (0.2, 1.0, 4.0, 0.5) for _ in (1, 2)])
+    return np.r_[n, -n], np.r_[v, v * [1.0, 1.0, -1.0]]
+
+
+def off_the_cut(normals, velocities, shift):
+    """The normals moved by ``shift`` along each element's r_hat and made unit again."""
+    moved = np.array([n + shift * frame(n, v)[0] for n, v in zip(normals, velocities)])
+    return moved / np.linalg.norm(moved, axis=1)[:, None]
+
+
 def li2013(normals, velocities, c=LI_GENERIC, scale=1.0, bug=None):
-    """World alpha (m, 3) = scale * (-alpha_x r_hat + alpha_z z_hat)."""
+    """World alpha (m, 3) = scale * (-alpha_x r_hat + alpha_z z_hat); on beta's sign cut the
+    mean of the law at beta and -beta (docs/conventions.md)."""
     out = np.empty((len(normals), 3))
     for i, (n, v) in enumerate(zip(normals, velocities)):
         beta, gamma, _ = angles(n, v)
         alpha_x, alpha_z = li2013_components(beta, gamma, c, bug)
+        if on_beta_cut(n, v):
+            other_x, other_z = li2013_components(-beta, gamma, c, bug)
+            alpha_x, alpha_z = 0.5 * (alpha_x + other_x), 0.5 * (alpha_z + other_z)
         r_hat, _ = frame(n, v)
         out[i] = scale * (-alpha_x * r_hat + alpha_z * Z_HAT)
     return out

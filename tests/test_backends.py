@@ -552,3 +552,20 @@ def test_dynamic_surface_traction_values():
 def test_dynamic_invalid_parameters(params, error, message):
     with pytest.raises(error, match=message):
         get_backend("dynamic", **params)
+
+
+def test_li2013_takes_the_mean_of_both_sides_on_beta_s_sign_cut():
+    n, v = naive.cut_elements()
+    assert np.all(rft.angles.on_beta_cut(n, v))
+    assert np.all(np.einsum("ij,ij->i", n, v) > 0)  # leading
+    law = li_generic()
+    got = law.alpha(n, v)
+    np.testing.assert_allclose(got, naive.li2013(n, v), atol=1e-12)
+    # the mean of the limits from either side of the cut (n_r = +-1e-7)
+    sides = [law.alpha(naive.off_the_cut(n, v, s * 1e-7), v) for s in (1.0, -1.0)]
+    assert not rft.angles.on_beta_cut(naive.off_the_cut(n, v, 1e-7), v).any()
+    assert np.abs(sides[0] - sides[1]).max() > 0.05  # a genuine jump of the law there
+    np.testing.assert_allclose(got, 0.5 * (sides[0] + sides[1]), atol=1e-6)
+    # rounding in a symmetric mesh does not pick a side
+    for shift in (1e-17, -1e-17):
+        np.testing.assert_allclose(law.alpha(naive.off_the_cut(n, v, shift), v), got, atol=1e-12)

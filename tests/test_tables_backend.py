@@ -277,3 +277,23 @@ def test_fast_atan2_matches_libm():
     out = np.empty_like(s)
     run(s, c, out)
     np.testing.assert_allclose(out, np.arctan2(s, c), rtol=0, atol=4.5e-16)
+
+
+@pytest.mark.parametrize("method", ["linear", "cubic"])
+def test_beta_sign_cut_takes_the_mean_of_both_sides(random_file, method):
+    """Normals perpendicular to the horizontal motion (n_r = 0): the mean of the table at beta
+    and -beta, as li2013 does, whatever the rounding of n_r."""
+    import naive_backends as naive
+    from rft.angles import on_beta_cut
+
+    backend = TableBackend(random_file[0], method=method)
+    n, v = naive.cut_elements()
+    assert np.all(on_beta_cut(n, v))
+    got = backend.alpha(n, v)
+    np.testing.assert_allclose(got, alpha_reference(n, v, backend.rfp), rtol=0, atol=1e-9 * 1e5)
+    sides = [backend.alpha(naive.off_the_cut(n, v, s * 1e-9), v) for s in (1.0, -1.0)]
+    assert np.abs(sides[0] - sides[1]).max() > 1e3  # rough data: a jump across the cut
+    np.testing.assert_allclose(got, 0.5 * (sides[0] + sides[1]), rtol=0, atol=1e-3)
+    for shift in (1e-17, -1e-17):
+        np.testing.assert_allclose(backend.alpha(naive.off_the_cut(n, v, shift), v), got,
+                                   rtol=0, atol=1e-9)

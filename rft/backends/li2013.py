@@ -13,7 +13,12 @@ beta is taken from the full normal (``cos b = |n_z|``, the sign from ``n_r`` and
 traction is kept in the r-z plane: an approximation that ignores ``n_theta`` (use ``rft3d`` for a
 law fitted to 3D elements). The sign of beta follows the sign of ``n_r``, so an out-of-plane
 element whose normal is perpendicular to the horizontal motion (``n_r = 0``, ``n_theta != 0``)
-sits on a jump of this extension (in-plane elements never do).
+sits on a jump of this extension (in-plane elements never do). There (``rft.angles.on_beta_cut``)
+the traction is the mean of the two sides, alpha(b) and alpha(-b): the form is affine in
+sin(2b) at fixed cos(2b), so that mean is the form with sin(2b) = 0. The mean is the value the
+mirror symmetry asks of an element that is its own mirror image, and it does not depend on the
+rounding of a mesh built symmetric (a symmetric body moving almost straight down gets no
+sideways force from the faces on its mirror plane).
 
 The kernel uses no trigonometric calls: cos/sin of beta and gamma come from the components
 (:mod:`rft.angles`) and the combined angles from angle-sum identities.
@@ -26,7 +31,7 @@ from collections.abc import Mapping
 import numpy as np
 from numba import njit
 
-from rft.angles import KERNEL_FLAGS, _element_trig
+from rft.angles import KERNEL_FLAGS, _element_trig, _on_beta_cut
 from rft.backends._blocks import (
     BLOCK, N_ROWS, NX, NY, NZ, OX, OY, OZ, VX, VY, VZ, _is_bad, _load_block, _store_block,
     evaluate)
@@ -72,7 +77,8 @@ def _fourier_block(buf, c):
         bad |= _is_bad(nx, ny, nz, vx, vy, vz)
         rx, ry, cb, sb, cg, sg, _, _ = _element_trig(nx, ny, nz, vx, vy, vz)
         cos2b = cb * cb - sb * sb
-        sin2b = 2.0 * sb * cb
+        # on beta's sign cut the mean of b and -b: the odd part in sin(2b) drops (docstring)
+        sin2b = 0.0 if _on_beta_cut(nx, ny, rx, ry) else 2.0 * sb * cb
         # sin/cos of (2b + g) and (-2b + g) by the angle-sum identities.
         sin_p = sin2b * cg + cos2b * sg
         sin_m = cos2b * sg - sin2b * cg

@@ -17,6 +17,12 @@ from other conventions, the symmetries of the law fold any (beta, gamma) into th
   ``alpha_z(b, pi - g) = alpha_z(-b, g)``, ``alpha_x(b, pi - g) = -alpha_x(-b, g)``, which
   maps gamma in (pi/2, pi] (motion towards -r_hat) back, and likewise gamma in [-pi, -pi/2).
 
+An element on beta's sign cut (``rft.angles.on_beta_cut``: its normal's horizontal part is
+perpendicular to the motion) gets the mean of the table at beta and -beta, as in ``li2013``.
+A table obeys the mirror symmetry at gamma = +-pi/2 only if it was made to
+(:func:`rft.tables.symmetry.symmetrize`); then a mirror-symmetric body moving almost straight
+down gets a force that tends to the straight-down one.
+
 Interpolation (``method``): ``"linear"`` is bilinear in each grid cell; ``"cubic"`` is the
 tensor-product cubic spline (not-a-knot ends, scipy's default) evaluated as bicubic patches
 (de Boor's construction: node derivatives from 1-d splines), so it is C2 and exact at the grid
@@ -30,7 +36,7 @@ import math
 import numpy as np
 from numba import njit
 
-from rft.angles import KERNEL_FLAGS, _element_trig
+from rft.angles import KERNEL_FLAGS, _element_trig, _on_beta_cut
 from rft.backends._blocks import (
     BLOCK, N_ROWS, NX, NY, NZ, OX, OY, OZ, VX, VY, VZ, _is_bad, _load_block, _store_block,
     evaluate)
@@ -187,7 +193,9 @@ def _rfp_cubic(beta, gamma, b_axis, g_axis, b_inv, g_inv, coefficients, out):
 @njit(**_FLAGS, inline="always")
 def _angles_block(buf):
     """Pass 1 over a block (branch-free, SIMD): r_hat into rows OX, OY, beta and gamma over the
-    normal's rows NX, NY (each read before it is overwritten); returns whether any is bad."""
+    normal's rows NX, NY (each read before it is overwritten), and 1.0 in row VX for an element
+    on beta's sign cut (the velocity is not needed after this pass); returns whether any is
+    bad."""
     bad = False
     for j in range(buf.shape[1]):
         nx, ny, nz, vx, vy, vz = buf[NX, j], buf[NY, j], buf[NZ, j], buf[VX, j], buf[VY, j], \
@@ -199,6 +207,7 @@ def _angles_block(buf):
         # cos >= 0, so the angles lie in [-pi/2, pi/2] (rft.angles).
         buf[NX, j] = _half_atan2(sb, cb)
         buf[NY, j] = _half_atan2(sg, cg)
+        buf[VX, j] = 1.0 if _on_beta_cut(nx, ny, rx, ry) else 0.0
     return bad
 
 
@@ -213,6 +222,10 @@ def _alpha_linear(normals, velocities, b_axis, g_axis, b_inv, g_inv, values, out
         bad |= _angles_block(buf)
         for j in range(count):  # pass 2: table gathers
             ax, az = _linear_at(buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv, values)
+            if buf[VX, j] != 0.0:  # on beta's sign cut: the mean of b and -b
+                mx, mz = _linear_at(-buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv,
+                                    values)
+                ax, az = 0.5 * (ax + mx), 0.5 * (az + mz)
             buf[OX, j] *= -ax  # Li's convention: -alpha_x r_hat + alpha_z z_hat
             buf[OY, j] *= -ax
             buf[OZ, j] = az
@@ -232,6 +245,10 @@ def _alpha_cubic(normals, velocities, b_axis, g_axis, b_inv, g_inv, coefficients
         for j in range(count):
             ax, az = _cubic_at(buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv,
                                coefficients)
+            if buf[VX, j] != 0.0:  # on beta's sign cut: the mean of b and -b
+                mx, mz = _cubic_at(-buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv,
+                                   coefficients)
+                ax, az = 0.5 * (ax + mx), 0.5 * (az + mz)
             buf[OX, j] *= -ax
             buf[OY, j] *= -ax
             buf[OZ, j] = az
