@@ -253,7 +253,9 @@ def test_cli_symmetrize(tables, tmp_path, capsys):
     assert data["symmetry_orbits"] == 146
     assert main(["symmetrize", str(tmp_path / "missing.h5"), str(tmp_path / "x.h5")]) == 2
     assert "does not exist" in capsys.readouterr().err
-    assert main(["show", str(out)]) == 0  # a valid table
+    assert main(["show", str(out)]) == 0  # a valid table, and says it was symmetrised
+    text = capsys.readouterr().out
+    assert "symmetrized" in text and "standard errors before" in text
 
 
 @pytest.mark.parametrize("method", ["linear", "cubic"])
@@ -342,3 +344,23 @@ def test_force_is_continuous_as_the_motion_turns_vertical(tables, name):
             assert jump < 1e-6 and abs(almost.force[0]) < 1e-6 * almost.force[2]
         else:
             assert jump > 1e-3
+
+
+def test_a_derived_file_keeps_the_schema_s_checksums_and_axes(tables, tmp_path):
+    import dataclasses
+
+    import h5py
+
+    from rft.tables.schema import save_table
+
+    _, sym_path, raw = tables
+    with h5py.File(sym_path, "r") as f:
+        for name in ("alpha", "stderr", "status", "raw_alpha", "raw_stderr", "raw_status"):
+            assert f[name].fletcher32, name
+        assert [list(d.keys()) for d in f["raw_alpha"].dims] == [["beta"], ["gamma"], ["component"]]
+        assert f.attrs["schema_version"] == 2
+    bad = dataclasses.replace(raw, extra={"alpha": raw.alpha})
+    with pytest.raises(ValueError, match="schema's names"):
+        save_table(bad, tmp_path / "bad.h5")
+    with pytest.raises(FileExistsError):
+        save_table(raw, sym_path)

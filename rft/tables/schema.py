@@ -380,9 +380,13 @@ def _summary(t: RFPTable) -> str:
                          f"{np.nanmean(wall):.4g} s a case")
     lines.append("  settings    " + (", ".join(f"{k}={v}" for k, v in t.settings.items())
                                      or "(none)"))
-    for key in ("case_function", "rft_version", "git_commit", "created", "modified"):
+    for key in ("case_function", "rft_version", "git_commit", "created", "modified",
+                "symmetrized"):
         if key in t.attrs:
             lines.append(f"  {key:11s} {t.attrs[key]}")
+    if "symmetry_max_asymmetry" in t.attrs:  # rft.tables.symmetry.symmetrize
+        lines.append(f"  asymmetry   largest {t.attrs['symmetry_max_asymmetry']:.3g} standard "
+                     f"errors before, {t.attrs.get('symmetry_max_asymmetry_at', '')}")
     failed = np.argwhere(t.status == FAILED)
     for i, j in failed[:5]:
         lines.append(f"  failed at ({math.degrees(t.beta[i]):.4g}, "
