@@ -170,7 +170,7 @@ def test_errors_combine_the_members_and_their_spread(tables):
     i, k = _index(t.beta, 45), _index(t.beta, -45)
     for c, sign in ((0, -1.0), (1, 1.0)):
         d = raw.alpha[i, top, c] - sign * raw.alpha[k, top, c]
-        expected = math.sqrt((s ** 2 + s ** 2) / 4 + d ** 2 / 4)  # errors of a mean of 2, spread
+        expected = math.sqrt(s ** 2 + d ** 2 / 4)  # the members' (correlated) error, spread
         assert t.stderr[i, top, c] == pytest.approx(expected, rel=1e-12)
         assert t.stderr[i, top, c] >= abs(d) / 2  # covers each member's distance to the mean
     # where alpha_x must vanish the error covers the measured value
@@ -180,6 +180,21 @@ def test_errors_combine_the_members_and_their_spread(tables):
         assert t.stderr[zero, j, 0] == pytest.approx(math.hypot(raw.alpha[zero, j, 0], s))
     # a singleton keeps its value and error
     assert t.stderr[3, 4, 1] == raw.stderr[3, 4, 1]
+
+
+def test_identical_members_are_not_counted_as_two_measurements(tmp_path):
+    """beta = +-90 are one plate: a deterministic solver stores the same numbers twice, and
+    their mean keeps their error (it is not divided by sqrt(2))."""
+    beta, gamma = angle_grid(15.0, 15.0)
+    values = li_values(beta, gamma)
+    values[-1] = values[0]  # Li's fit has them equal to its round-off; make them bit-equal
+    errors = np.full(values.shape, NOISE * ZETA)
+    write_table(tmp_path / "same.h5", beta, gamma, values, medium=MEDIUM, settings={},
+                stderr=errors)
+    t = symmetrize(tmp_path / "same.h5")
+    j = 4  # gamma = -30 deg: only the half-turn pairs the two
+    assert np.array_equal(t.alpha[0, j], values[0, j])
+    assert np.array_equal(t.stderr[0, j], errors[0, j])
 
 
 def test_largest_asymmetry_is_recorded_in_standard_errors(tables):

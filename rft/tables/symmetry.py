@@ -141,18 +141,21 @@ def _orbit_average(x, sx, odd_fixed):
     """Symmetric average of one component over an orbit's done members and its error.
 
     ``x``: the members' values brought to the representative (times their signs); ``sx``: their
-    standard errors. The average is the plain mean; its error adds in quadrature the error of
-    the mean of the members' own errors, sqrt(sum sx^2) / n, and the scatter's standard error of
-    the mean, sqrt(sum (x - mean)^2 / (n (n - 1))) (half the difference for a pair), so that a
-    disagreement beyond the errors widens the error. Where the component must vanish the value
-    is exactly 0 and the error the largest sqrt(x^2 + sx^2): it covers every measured value.
+    standard errors. The average is the plain mean. Its error adds in quadrature the members'
+    own errors combined as fully correlated, mean(sx), and the scatter's standard error of the
+    mean, sqrt(sum (x - mean)^2 / (n (n - 1))) (half the difference for a pair), so that a
+    disagreement beyond the errors widens the error. Correlated, because the members need not be
+    independent runs: beta = -pi/2 and +pi/2 are the same plate, and a deterministic solver gives
+    them the same numbers (the shipped table's are bit-identical), which averaging must not
+    count as two measurements. Where the component must vanish the value is exactly 0 and the
+    error the largest sqrt(x^2 + sx^2): it covers every measured value.
     """
     n = x.size
     if odd_fixed:
         return 0.0, float(np.max(np.sqrt(x ** 2 + sx ** 2)))
     mean = float(np.mean(x))
     scatter = float(np.sum((x - mean) ** 2) / (n * (n - 1))) if n > 1 else 0.0
-    return mean, float(math.sqrt(np.sum(sx ** 2) / n ** 2 + scatter))
+    return mean, float(math.sqrt(np.mean(sx) ** 2 + scatter))
 
 
 def _asymmetry(x, sx, odd_fixed):
@@ -210,7 +213,8 @@ def symmetrize(table):
 
     Per orbit and component, over the orbit's done members (alpha_x brought to the
     representative with the map's sign): the plain mean, with the error of
-    :func:`_orbit_average` (the members' errors combined, and the spread between members);
+    :func:`_orbit_average` (the members' errors combined as correlated, and the spread between
+    members);
     where alpha_x must vanish it is exactly 0 with an error covering the measured values. Pending
     and failed members of an orbit with a done member are filled from it (they are known by
     symmetry; their ``error`` message stays). Every stored case then obeys the symmetries
