@@ -134,3 +134,19 @@ def test_single_vectors_give_scalars():
 def test_invalid_input_raises(n, v, message):
     with pytest.raises(ValueError, match=message):
         element_angles(n, v)
+
+
+def test_on_beta_cut_matches_the_naive_rule():
+    from rft.angles import on_beta_cut
+
+    n_cut, v_cut = naive.cut_elements()
+    n_rand, v_rand = naive.random_leading_elements(400, seed=4)
+    n = np.r_[n_cut, naive.off_the_cut(n_cut, v_cut, 1e-6), n_rand,
+              [[0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]]
+    v = np.r_[v_cut, v_cut, v_rand, [[1.0, 0.0, -1.0], [0.0, 0.0, -1.0]]]
+    got = on_beta_cut(n, v)
+    expected = np.array([naive.on_beta_cut(a, b) for a, b in zip(n, v)])
+    np.testing.assert_array_equal(got, expected)
+    assert got[:len(n_cut)].all() and not got[len(n_cut):2 * len(n_cut)].any()
+    assert not got[-2] and not got[-1]  # vertical normal; vertical motion (r_hat from n)
+    assert on_beta_cut(n_cut[0], v_cut[0]) is True  # one element: a bool
