@@ -117,3 +117,41 @@ def test_node_contact_uses_no_second_field():
     for _ in range(3):
         sim.step()
     assert not sim.side_mask.any() and not sim.grid1[..., 0].any()
+
+
+def _bodies(shape, position, velocity, omega=0.0):
+    """The kernels' intruder tuple for one body (as Simulation builds it)."""
+    p = pack([shape])
+    return (np.array([position], float), np.zeros(1), p["prim_start"], p["prim_count"],
+            p["prim_kind"], p["prim_part"], p["prim_vstart"], p["prim_vcount"], p["prim_radius"],
+            p["prim_centre"], p["verts"], np.array([velocity], float), np.array([omega]))
+
+
+def test_a_step_is_tested_relative_to_the_moving_body():
+    """A plate rising at 1 m/s under a point at rest would overrun it in a step of 1e-3 s: the
+    step counts as crossing, and the velocity the point is carried at is the plate's; a point
+    rising with the plate does not cross it, nor one at rest above its reach of the step."""
+    bodies = _bodies(Plate(0.04, 0.0), (0.0, 0.0), (0.0, 1.0))
+    reach = np.array([0.05])
+    dt = 1e-3
+    hit, vbx, vbz = K._move_hits_intruder(0.001, 0.0005, 0.0, 0.0, dt, bodies, reach)
+    assert hit and (vbx, vbz) == (0.0, 1.0)
+    assert not K._move_hits_intruder(0.001, 0.0005, 0.0, dt * 1.0, dt, bodies, reach)[0]
+    assert not K._move_hits_intruder(0.001, 0.0015, 0.0, 0.0, dt, bodies, reach)[0]
+    # a turning body: its velocity at the point, omega x r, is what the point is carried at
+    turning = _bodies(Plate(0.04, 0.0), (0.0, 0.0), (0.0, 0.0), omega=2.0)
+    hit, vbx, vbz = K._move_hits_intruder(0.01, 1e-5, 0.0, 0.0, dt, turning, reach)
+    assert hit and vbx == pytest.approx(-2.0 * 1e-5) and vbz == pytest.approx(2.0 * 0.01)
+    assert not K._move_hits_intruder(-0.01, 1e-5, 0.0, 0.0, dt, turning, reach)[0]
+
+
+def test_a_point_inside_a_body_is_put_back_on_its_surface():
+    square = Polygon(np.array([[-0.01, -0.01], [0.01, -0.01], [0.01, 0.01], [-0.01, 0.01]]))
+    bodies = _bodies(square, (0.0, 0.0), (0.0, 0.0))
+    reach = np.array([0.05])
+    px, pz, moved = K._out_of_intruder(0.004, 0.0099, bodies, reach)
+    assert moved and px == pytest.approx(0.004) and 0.0 < pz - 0.01 < 1e-8
+    assert K._out_of_intruder(0.004, 0.0101, bodies, reach) == (0.004, 0.0101, False)
+    # a zero-thickness plate has no inside
+    plate = _bodies(Plate(0.04, 0.0), (0.0, 0.0), (0.0, 0.0))
+    assert K._out_of_intruder(0.004, -1e-7, plate, reach) == (0.004, -1e-7, False)

@@ -742,14 +742,44 @@ def _field_contact(grid_m, grid_v, grid1, box, front, reach, i_lo, i_hi, j_lo, o
 
 
 @njit(cache=True, inline="always")
-def _move_hits_intruder(px, pz, ux, uz, bodies, reach):
-    """True when the step from (px, pz) by (ux, uz) meets the nearest intruder's surface."""
+def _move_hits_intruder(px, pz, ux, uz, dt, bodies, reach):
+    """Whether the step (ux, uz) from (px, pz) meets the nearest intruder's surface, taken
+    relative to the intruder, which moves in the same step at its velocity at the point.
+
+    Returns (hit, vbx, vbz) with (vbx, vbz) that velocity. Relative, because a body can overrun
+    a point as well as a point cross a body: along a face sliding past the grains, or beside a
+    corner, the grains' velocity normal to the surface can lag the body's.
+    """
     k = _nearest_intruder(px, pz, bodies[0], reach)
     if k < 0:
-        return False
-    return _segment_hits_intruder(px, pz, px + ux, pz + uz, k, bodies[0], bodies[1], bodies[2],
-                                  bodies[3], bodies[4], bodies[6], bodies[7], bodies[8],
-                                  bodies[9], bodies[10])
+        return False, 0.0, 0.0
+    pos, vel, omega = bodies[0], bodies[11], bodies[12]
+    vbx = vel[k, 0] - omega[k] * (pz - pos[k, 1])
+    vbz = vel[k, 1] + omega[k] * (px - pos[k, 0])
+    hit = _segment_hits_intruder(px, pz, px + ux - dt * vbx, pz + uz - dt * vbz, k, pos,
+                                 bodies[1], bodies[2], bodies[3], bodies[4], bodies[6],
+                                 bodies[7], bodies[8], bodies[9], bodies[10])
+    return hit, vbx, vbz
+
+
+@njit(cache=True, inline="always")
+def _out_of_intruder(px, pz, bodies, reach):
+    """(px, pz, moved): a point inside the nearest intruder moved onto its surface, a hair
+    outside (1e-9 m), along the outward normal; a point outside (or near a zero-thickness plate,
+    which has no inside) unchanged.
+
+    The relative step test keeps points out; this catches what round-off leaves a hair inside a
+    face, where every stencil node would read as seen through the body.
+    """
+    k = _nearest_intruder(px, pz, bodies[0], reach)
+    if k < 0:
+        return px, pz, False
+    sd, nxo, nzo, _ = _intruder_sdf(px, pz, k, bodies[0], bodies[1], bodies[2], bodies[3],
+                                    bodies[4], bodies[5], bodies[6], bodies[7], bodies[8],
+                                    bodies[9], bodies[10])
+    if sd >= 0.0:
+        return px, pz, False
+    return px + (1e-9 - sd) * nxo, pz + (1e-9 - sd) * nzo, True
 
 
 # fastmath without "nnan" (and "ninf"): those would let LLVM assume away the NaN check below
@@ -773,13 +803,14 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_bloc
 
     ``status`` (n_blocks, 4) receives per block: the largest finite squared speed, the number of
     points that left the safe box [lo, hi] (where their stencil still fits the grid), the
-    number of NaN velocities and the number of points held back from crossing an intruder.
+    number of NaN velocities and the number of points carried by an intruder (see below).
 
     Field contact: a point reads the nodes of its ``side_mask`` (from :func:`_p2g`) from the
     second field ``grid1`` (velocity in ``[..., 1:3]``, transferred velocity in ``[..., 3:5]``
     after :func:`_field_contact`). A point whose step would cross an intruder's surface (a
-    zero-thickness plate, or into a body) does not move this step: the grid keeps such points
-    rare (their count is reported) and this keeps every point on its own side.
+    zero-thickness plate, or into a body), relative to the body moving in the same step, moves
+    with the body instead: the grid keeps such points rare (their count is reported) and this
+    keeps every point on its own side, also where the body would overrun it.
     """
     n = x.shape[0]
     inv_dx = 1.0 / dx
@@ -845,11 +876,22 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_bloc
             C[p, 0, 1] = c01
             C[p, 1, 0] = c10
             C[p, 1, 1] = c11
-            if mask != 0 and _move_hits_intruder(x[p, 0], x[p, 1], dt * vx, dt * vz, bodies, reach):
+            hit = False
+            vbx = 0.0
+            vbz = 0.0
+            if mask != 0:
+                hit, vbx, vbz = _move_hits_intruder(x[p, 0], x[p, 1], dt * vx, dt * vz, dt,
+                                                    bodies, reach)
+            if hit:  # carried by the body this step, so it stays on its own side
+                x[p, 0] += dt * vbx
+                x[p, 1] += dt * vbz
                 n_held += 1
             else:
                 x[p, 0] += dt * vx
                 x[p, 1] += dt * vz
+            if mask != 0:
+                x[p, 0], x[p, 1], moved = _out_of_intruder(x[p, 0], x[p, 1], bodies, reach)
+                n_held += moved
             dlogJ[p] = _log_near_one((1.0 + dt * c00) * (1.0 + dt * c11) - dt * dt * c01 * c10)
             s2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1]
             if s2 != s2:

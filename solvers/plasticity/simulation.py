@@ -303,7 +303,7 @@ class Simulation:
         self._buf_m = np.zeros((self.threads, self.nx, self.nz))
         self._buf_p = np.zeros((self.threads, self.nx, self.nz, 4))
         self._status = np.zeros((self.threads, 4))
-        self.held_points = 0  # point-steps held back from crossing an intruder (field contact)
+        self.held_points = 0  # point-steps carried by an intruder so as not to cross it (field contact)
         self.side_mask = np.zeros(len(self.x), np.int64)
         self.grid1 = np.zeros((self.nx, self.nz, 10))
         self._buf1 = np.zeros((self.threads, self.nx, self.nz, 10))
@@ -348,7 +348,8 @@ class Simulation:
         self.int_mu = np.array([it.mu_w for it in self.intruders], float)
         self._bodies = (self.int_pos, self.int_angle, s["prim_start"], s["prim_count"],
                         s["prim_kind"], s["prim_part"], s["prim_vstart"], s["prim_vcount"],
-                        s["prim_radius"], s["prim_centre"], s["verts"])
+                        s["prim_radius"], s["prim_centre"], s["verts"], self.int_vel,
+                        self.int_omega)
         reach = self._bound_radius + FIELD_REACH * self.bed.dx
         self._reach = reach if self.contact_model == "field" else np.full(n, -1.0)
 
