@@ -7,6 +7,9 @@ error depends on the table's resolution without rerunning the MPM.
 Run::
 
     python -m solvers.check.studies.rescore_rft RESULTS.json --table TABLE.h5 --report DIR
+
+``RESULTS`` may also be a run's journal (``cases.jsonl``), for a run still going: the cases
+finished so far are rescored.
 """
 
 from __future__ import annotations
@@ -33,10 +36,35 @@ def rebuild_case(parameters):
     raise ValueError(f"cannot rebuild a {p['shape']!r} case")
 
 
+def _group(parameters):
+    """The report section of a journal entry (the checker CLI's group names)."""
+    if parameters["shape"] != "V":
+        return parameters["shape"]
+    angle = parameters["v_angle_deg"]
+    return "flat 180 deg" if angle == 180 else f"V {angle:g} deg"
+
+
+def load_results(path):
+    """{"sections": {group: {medium: [case dicts]}}, "notes": str} of a results.json, or built
+    from a journal (JSON lines of {"settings", "result"}, the last entry of a case winning)."""
+    if not str(path).endswith(".jsonl"):
+        with open(path) as handle:
+            return json.load(handle)
+    cases_by_key = {}
+    with open(path) as handle:
+        for line in handle:
+            if line.strip():
+                r = json.loads(line)["result"]
+                cases_by_key[(r["medium"], r["name"])] = r
+    sections = {}
+    for (medium, _), r in cases_by_key.items():
+        sections.setdefault(_group(r["parameters"]), {}).setdefault(medium, []).append(r)
+    return {"sections": sections, "notes": f"cases from the journal {path}"}
+
+
 def rescore(results_file, backend):
     """Sections of ``results_file`` with the granular RFT predictions recomputed."""
-    with open(results_file) as handle:
-        data = json.load(handle)
+    data = load_results(results_file)
     sections = {}
     for group, by_medium in data["sections"].items():
         for medium, rows in by_medium.items():
@@ -54,7 +82,7 @@ def main(argv=None):
     import rft
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("results", help="results.json of a checker run")
+    parser.add_argument("results", help="results.json of a checker run, or its cases.jsonl")
     parser.add_argument("--table", required=True, help="RFP table for the new RFT predictions")
     parser.add_argument("--report", required=True, help="folder for the new report")
     args = parser.parse_args(argv)
