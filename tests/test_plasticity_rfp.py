@@ -115,9 +115,21 @@ def _agree_both(a, b, k=2.0):
             and abs(a.alpha_z - b.alpha_z) < k * np.hypot(a.stderr_z, b.stderr_z))
 
 
-@pytest.mark.xfail(strict=True, reason="known: the force on a plate moving along itself "
-                   "depends on V / dt (this grid: drag -18 %, lift -18 % from 0.2 to 0.05 m/s; "
-                   "NOTES.md, session 4)")
+def test_plate_moving_along_itself_depends_on_speed_only_through_speed_over_time_step(
+        drag_base):
+    """Rate independence: half the speed with half the time step gives the same alpha(0, 0).
+    (At a fixed time step it does not: below.)"""
+    slow = rfp(0.0, 0.0, GLASS_BEADS, speed=0.1, cfl=0.15, **SMALL)
+    # dt = cfl dx / (c + V): half the CFL number at half the speed is half the step to 1 %
+    assert slow.metadata["dt"] == pytest.approx(drag_base.metadata["dt"] / 2, rel=1e-2)
+    assert _agree_both(slow, drag_base), (slow.alpha_x, slow.alpha_z, drag_base.alpha_x,
+                                          drag_base.alpha_z)
+
+
+@pytest.mark.xfail(strict=True, reason="known: at a fixed time step the force on a plate "
+                   "moving along itself depends on V / dt, a time-step error that shrinks as "
+                   "V / dt grows (this grid: drag -18 %, lift -18 % from 0.2 to 0.05 m/s; "
+                   "NOTES.md, session 5)")
 def test_plate_moving_along_itself_independent_of_speed(drag_base):
     slow = rfp(0.0, 0.0, GLASS_BEADS, speed=0.05, **SMALL)
     assert _agree_both(slow, drag_base), (slow.alpha_x, slow.alpha_z, drag_base.alpha_x,
