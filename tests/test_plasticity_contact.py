@@ -155,3 +155,16 @@ def test_a_point_inside_a_body_is_put_back_on_its_surface():
     # a zero-thickness plate has no inside
     plate = _bodies(Plate(0.04, 0.0), (0.0, 0.0), (0.0, 0.0))
     assert K._out_of_intruder(0.004, -1e-7, plate, reach) == (0.004, -1e-7, False)
+
+
+@pytest.mark.parametrize("position", [(0.0637, 0.0537), (0.06, 0.05)], ids=["off-node", "on-node"])
+def test_a_block_near_the_walls_settles(position):
+    """A 4 x 2-cell block whose field-contact box reaches the side walls' ghost nodes: the
+    second field is cleared outside the box too, so no stale ghost value is folded back in (it
+    ran away within 4 steps). At rest it carries roughly its buoyancy (a coarse grid: 15 %)."""
+    bed = Bed(0.12, 0.1, dx=0.01)
+    sim = Simulation(bed, GLASS_BEADS, [Intruder(Plate(0.04, 0.02), position=position)])
+    sim.settle()
+    buoyancy = GLASS_BEADS.rho_c * 9.81 * 0.04 * 0.02
+    assert sim.rest_force[0, 1] == pytest.approx(buoyancy, rel=0.15)
+    assert abs(sim.rest_force[0, 0]) < 0.1 * buoyancy

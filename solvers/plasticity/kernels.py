@@ -105,7 +105,8 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
     intruder index; then the mass-weighted outward normal of the near points that scatter into
     the first field (2)), not into ``grid_m``/``grid_p``. ``side_mask`` (n,) gets the point's 9-bit
     set of such nodes (bit 3 i + j of its stencil), which :func:`_g2p` reads back. Only the node
-    box ``box`` = (i0, i1, j0, j1) of ``grid1``/``buf1`` (n_blocks, nx, nz, 10) is touched.
+    box ``box`` = (i0, i1, j0, j1) of ``buf1`` (n_blocks, nx, nz, 10) is touched; ``grid1`` is zero
+    outside it.
     """
     n = x.shape[0]
     inv_dx = 1.0 / dx
@@ -190,6 +191,10 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
             grid_p[i, j, 1] = s1 + f1
             grid_v_star[i, j, 0] = s0 / sm if sm > 0.0 else 0.0
             grid_v_star[i, j, 1] = s1 / sm if sm > 0.0 else 0.0
+    # the whole second field is cleared, not only the box: the wall folds and ghost mirrors of
+    # the grid update reach nodes outside it, and a stale ghost folded back in would add last
+    # step's velocities to this step's momentum sums (a runaway at a corner near a wall)
+    grid1[:, :, :] = 0.0
     for i in prange(i0, i1):
         for j in range(j0, j1):
             for c in range(10):
