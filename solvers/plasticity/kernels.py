@@ -544,27 +544,38 @@ def _mirror_ghosts(grid_v, i_lo, i_hi, j_lo):
 
 
 @njit(cache=True, inline="always")
-def _contact_velocity(vx, vz, vbx, vbz, nxo, nzo, coulomb, mu):
-    """Velocity a node takes in contact with a rigid surface of outward normal n moving at vb.
+def _contact_velocity3(vx, vy, vz, vbx, vby, vbz, nxo, nyo, nzo, coulomb, mu):
+    """Velocity a node takes in contact with a rigid surface of outward normal n moving at vb
+    (3D; the plane-strain :func:`_contact_velocity` is its y = 0 case).
 
-    Returns (cvx, cvz, touching). A node separating from the surface (relative normal velocity
-    >= 0) is not touching: the intruder cannot pull grains. Rough: no slip. Coulomb: the
-    tangential velocity change is at most ``mu`` times the normal one (impulse form).
+    Returns (cvx, cvy, cvz, touching). A node separating from the surface (relative normal
+    velocity >= 0) is not touching: the intruder cannot pull grains. Rough: no slip. Coulomb:
+    the tangential velocity change is at most ``mu`` times the normal one (impulse form).
     """
     rvx = vx - vbx
+    rvy = vy - vby
     rvz = vz - vbz
-    vn = rvx * nxo + rvz * nzo
+    vn = rvx * nxo + rvz * nzo + rvy * nyo
     if vn >= 0.0:
-        return vx, vz, False
+        return vx, vy, vz, False
     if not coulomb:
-        return vbx, vbz, True
+        return vbx, vby, vbz, True
     tx = rvx - vn * nxo
+    ty = rvy - vn * nyo
     tz = rvz - vn * nzo
-    vt = np.sqrt(tx * tx + tz * tz)
+    vt = np.sqrt(tx * tx + tz * tz + ty * ty)
     if vt <= -mu * vn:
-        return vbx, vbz, True
+        return vbx, vby, vbz, True
     f = 1.0 + mu * vn / vt
-    return vbx + tx * f, vbz + tz * f, True
+    return vbx + tx * f, vby + ty * f, vbz + tz * f, True
+
+
+@njit(cache=True, inline="always")
+def _contact_velocity(vx, vz, vbx, vbz, nxo, nzo, coulomb, mu):
+    """:func:`_contact_velocity3` in the plane (x, z). Returns (cvx, cvz, touching)."""
+    cvx, _, cvz, touching = _contact_velocity3(vx, 0.0, vz, vbx, 0.0, vbz, nxo, 0.0, nzo,
+                                               coulomb, mu)
+    return cvx, cvz, touching
 
 
 @njit(cache=True, fastmath=True)
@@ -894,48 +905,56 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_bloc
 
 
 @njit(cache=True, inline="always")
-def _constitutive_point(s, L00, L01, L10, L11, J, dt, bulk, shear, mu_c):
-    """Seed Eq. S1/S2 for one plane-strain point; ``s`` (4,) is updated in place.
+def _stress_update(sxx, syy, szz, syz, sxz, sxy, lxx, lxy, lxz, lyx, lyy, lyz, lzx, lzy, lzz, J,
+                   dt, bulk, shear, mu_c):
+    """Seed Eq. S1/S2 for one point, 3 x 3: the constitutive update of the 2D and 3D solvers.
+
+    Stress components (sxx, syy, szz, syz, sxz, sxy) in axes (x, y, z); ``lab`` = d v_a / d x_b
+    is the velocity gradient; J the volume ratio after the step.
 
     Pressure: the volumetric part of Eq. S1, K D_kk^e with D_kk^p = 0, integrates exactly to
     P = -K ln J for a point that starts stress-free at rho_c (J = 1); with J from the smoothed
     volume change this is the J-bar form of the same law, and the opening rule rho < rho_c is
-    J >= 1, i.e. P <= 0, the cone apex: open material carries no stress. Deviator: Jaumann rate,
-    2 G D', then radial return at constant pressure onto tau_bar = mu_c P (Eq. S2).
+    J >= 1, i.e. P <= 0, the cone apex: open material carries no stress. Deviator: Jaumann rate
+    s' + dt (W s' - s' W + 2 G D'), then radial return at constant pressure onto
+    tau_bar = mu_c P (Eq. S2).
 
-    Returns True when the point ended the step on the yield surface (plastic).
+    Returns (sxx, syy, szz, syz, sxz, sxy, plastic): the new stress, and True when the point
+    ended the step on the yield surface.
     """
     if J >= 1.0:
         # rho = rho_c / J <= rho_c: open (disconnected) material carries no stress
-        s[SXX] = 0.0
-        s[SZZ] = 0.0
-        s[SXZ] = 0.0
-        s[SYY] = 0.0
-        return False
-    p_old = -(s[SXX] + s[SZZ] + s[SYY]) / 3.0
-    dxx0 = s[SXX] + p_old
-    dzz0 = s[SZZ] + p_old
-    dyy0 = s[SYY] + p_old
-    sxz0 = s[SXZ]
-    # deviatoric stretching D' (D_yy = 0 in plane strain, so D'_yy = -tr D / 3) and spin
-    trd = L00 + L11
-    dpxx = L00 - trd / 3.0
-    dpzz = L11 - trd / 3.0
-    dpyy = -trd / 3.0
-    dxz = 0.5 * (L01 + L10)
-    wxz = 0.5 * (L01 - L10)
-    # Jaumann: sigma_dot - W sigma + sigma W = 2 G D' (deviator); W only mixes the x-z block
-    dev_xx = dxx0 + dt * (2.0 * wxz * sxz0 + 2.0 * shear * dpxx)
-    dev_zz = dzz0 + dt * (-2.0 * wxz * sxz0 + 2.0 * shear * dpzz)
-    dev_yy = dyy0 + dt * (2.0 * shear * dpyy)
-    sxz = sxz0 + dt * (wxz * (dzz0 - dxx0) + 2.0 * shear * dxz)
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+    p_old = -(sxx + szz + syy) / 3.0
+    dxx0 = sxx + p_old
+    dzz0 = szz + p_old
+    dyy0 = syy + p_old
+    # deviatoric stretching D' and spin W
+    trd = lxx + lzz + lyy
+    dpxx = lxx - trd / 3.0
+    dpzz = lzz - trd / 3.0
+    dpyy = lyy - trd / 3.0
+    dxz = 0.5 * (lxz + lzx)
+    dxy = 0.5 * (lxy + lyx)
+    dyz = 0.5 * (lyz + lzy)
+    wxz = 0.5 * (lxz - lzx)
+    wxy = 0.5 * (lxy - lyx)
+    wyz = 0.5 * (lyz - lzy)
+    # Jaumann: (W s - s W) of the old deviator, written out for a symmetric s
+    dev_xx = dxx0 + dt * (2.0 * (wxz * sxz + wxy * sxy) + 2.0 * shear * dpxx)
+    dev_zz = dzz0 + dt * (-2.0 * (wxz * sxz + wyz * syz) + 2.0 * shear * dpzz)
+    dev_yy = dyy0 + dt * (2.0 * (wyz * syz - wxy * sxy) + 2.0 * shear * dpyy)
+    nxz = sxz + dt * (wxz * (dzz0 - dxx0) + (wxy * syz - wyz * sxy) + 2.0 * shear * dxz)
+    nxy = sxy + dt * (wxy * (dyy0 - dxx0) + (wxz * syz + wyz * sxz) + 2.0 * shear * dxy)
+    nyz = syz + dt * (wyz * (dzz0 - dyy0) - (wxy * sxz + wxz * sxy) + 2.0 * shear * dyz)
     # keep the deviator traceless against round-off
     tr = (dev_xx + dev_zz + dev_yy) / 3.0
     dev_xx -= tr
     dev_zz -= tr
     dev_yy -= tr
     p = -bulk * _log_near_one(J)
-    tau = np.sqrt(0.5 * (dev_xx * dev_xx + dev_zz * dev_zz + dev_yy * dev_yy) + sxz * sxz)
+    tau = np.sqrt(0.5 * (dev_xx * dev_xx + dev_zz * dev_zz + dev_yy * dev_yy) + nxz * nxz
+                  + nxy * nxy + nyz * nyz)
     plastic = False
     if tau > mu_c * p:
         # Eq. S2: radial return at constant pressure (plastic flow is isochoric)
@@ -943,12 +962,27 @@ def _constitutive_point(s, L00, L01, L10, L11, J, dt, bulk, shear, mu_c):
         dev_xx *= f
         dev_zz *= f
         dev_yy *= f
-        sxz *= f
+        nxz *= f
+        nxy *= f
+        nyz *= f
         plastic = True
-    s[SXX] = dev_xx - p
-    s[SZZ] = dev_zz - p
+    return dev_xx - p, dev_yy - p, dev_zz - p, nyz, nxz, nxy, plastic
+
+
+@njit(cache=True, inline="always")
+def _constitutive_point(s, L00, L01, L10, L11, J, dt, bulk, shear, mu_c):
+    """:func:`_stress_update` for one plane-strain point (D_yy = 0, no y shear); ``s`` (4,) is
+    (sxx, szz, sxz, syy), updated in place; ``L`` the in-plane gradient d v_(x,z) / d (x, z).
+
+    Returns True when the point ended the step on the yield surface (plastic).
+    """
+    sxx, syy, szz, _, sxz, _, plastic = _stress_update(
+        s[SXX], s[SYY], s[SZZ], 0.0, s[SXZ], 0.0, L00, 0.0, L01, 0.0, 0.0, 0.0, L10, 0.0, L11,
+        J, dt, bulk, shear, mu_c)
+    s[SXX] = sxx
+    s[SZZ] = szz
     s[SXZ] = sxz
-    s[SYY] = dev_yy - p
+    s[SYY] = syy
     return plastic
 
 
