@@ -167,6 +167,11 @@ FLIP = 0.99
 """Default FLIP fraction of the point velocity update (0 is pure APIC). See Simulation.__init__."""
 
 
+def _speed(velocity):
+    """|velocity| of a 2- or 3-vector (np.hypot for two components, bit for bit)."""
+    return float(np.hypot.reduce(np.asarray(velocity, float)))
+
+
 def _smoothstep(s):
     s = min(max(s, 0.0), 1.0)
     return s * s * (3.0 - 2.0 * s)
@@ -217,6 +222,46 @@ class Simulation:
                  pressure_scale=None, elastic_strain=0.004, cfl=0.3, dt=None, threads=None,
                  flip=FLIP, contact_blend="step", volume_smoothing=VOLUME_SMOOTHING,
                  contact_model="field", contact_front=CONTACT_FRONT):
+        self._set_options(bed, material, intruders, gravity, start, pressure_scale, elastic_strain,
+                          cfl, dt, threads, flip, contact_blend, volume_smoothing, contact_model,
+                          contact_front)
+        dx = bed.dx
+        # grid: 3 cells of margin left, right and below; headroom above
+        self.origin = np.array([-3.0 * dx, -3.0 * dx])
+        self.nx = int(np.ceil(bed.width / dx)) + 7
+        self.nz = int(np.ceil(bed.height * (1.0 + bed.headroom) / dx)) + 7
+        # a point's stencil fits the grid while it stays in this box
+        self.safe_lo = self.origin + 1.0 * dx
+        self.safe_hi = self.origin + np.array([self.nx - 2.0, self.nz - 2.0]) * dx
+        # wall planes (smooth symmetry walls) on node lines x = 0, x = width, z = 0
+        self.i_lo = 3
+        self.i_hi = 3 + int(round(bed.width / dx))
+        self.j_lo = 3
+        self._pack_intruders()
+        self._check_intruders_inside()
+        self._init_points()
+
+        self.grid_m = np.zeros((self.nx, self.nz))
+        self.grid_v = np.zeros((self.nx, self.nz, 2))
+        self._grid_v_star = np.zeros((self.nx, self.nz, 2))
+        self._buf_m = np.zeros((self.threads, self.nx, self.nz))
+        self._buf_p = np.zeros((self.threads, self.nx, self.nz, 4))
+        self._status = np.zeros((self.threads, 4))
+        self.held_points = 0  # point-steps held back from crossing an intruder (field contact)
+        self.side_mask = np.zeros(len(self.x), np.int64)
+        self.grid1 = np.zeros((self.nx, self.nz, 10))
+        self._buf1 = np.zeros((self.threads, self.nx, self.nz, 10))
+        self._grid_mv = np.zeros((self.nx, self.nz, 2))
+        self.dlogJ = np.zeros(len(self.x))
+        self.part_force = np.zeros((len(self.part_names), 2))
+        self.node_force = np.zeros((self.nx, self.nz, 2))  # each node's share of part_force
+        self._init_run_state()
+
+    def _set_options(self, bed, material, intruders, gravity, start, pressure_scale,
+                     elastic_strain, cfl, dt, threads, flip, contact_blend, volume_smoothing,
+                     contact_model, contact_front):
+        """Check and store the options every solver shares (this one and the 3D one): the
+        material's elasticity, the time step, the contact and transfer settings."""
         if not isinstance(material, Material):
             raise InputError("material must be a solvers.plasticity.Material")
         if start not in ("geostatic", "ramp"):
@@ -262,9 +307,10 @@ class Simulation:
             pressure_scale = material.K_passive ** 2 * material.rho_c * max(self.g, 1e-12) * bed.height
         self.material = material.with_elasticity_for(pressure_scale, elastic_strain)
         c = self.material.p_wave_speed
-        vmax = max([np.hypot(*it.velocity) + abs(it.omega) * 0.0 for it in self.intruders] + [0.0])
+        vmax = max([_speed(it.velocity) + abs(it.omega) * 0.0 for it in self.intruders] + [0.0])
         for it in self.intruders:
-            vmax = max(vmax, np.hypot(*it.velocity) + abs(it.omega) * self._radius(it))
+            vmax = max(vmax, _speed(it.velocity) + abs(it.omega) * self._radius(it))
+        self._vmax = vmax
         dt_max = 0.5 * dx / (c + vmax)  # beyond ~0.5 explicit MPM with APIC blows up
         self.dt = cfl * dx / (c + vmax) if dt is None else float(dt)
         if not (0 < self.dt <= dt_max):
@@ -282,44 +328,18 @@ class Simulation:
         if not 1 <= self.threads <= numba.config.NUMBA_NUM_THREADS:
             raise InputError(f"threads must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}")
 
-        # grid: 3 cells of margin left, right and below; headroom above
-        self.origin = np.array([-3.0 * dx, -3.0 * dx])
-        self.nx = int(np.ceil(bed.width / dx)) + 7
-        self.nz = int(np.ceil(bed.height * (1.0 + bed.headroom) / dx)) + 7
-        # a point's stencil fits the grid while it stays in this box
-        self.safe_lo = self.origin + 1.0 * dx
-        self.safe_hi = self.origin + np.array([self.nx - 2.0, self.nz - 2.0]) * dx
-        # wall planes (smooth symmetry walls) on node lines x = 0, x = width, z = 0
-        self.i_lo = 3
-        self.i_hi = 3 + int(round(bed.width / dx))
-        self.j_lo = 3
-        self._pack_intruders()
-        self._check_intruders_inside()
-        self._init_points()
-
-        self.grid_m = np.zeros((self.nx, self.nz))
-        self.grid_v = np.zeros((self.nx, self.nz, 2))
-        self._grid_v_star = np.zeros((self.nx, self.nz, 2))
-        self._buf_m = np.zeros((self.threads, self.nx, self.nz))
-        self._buf_p = np.zeros((self.threads, self.nx, self.nz, 4))
-        self._status = np.zeros((self.threads, 4))
-        self.held_points = 0  # point-steps held back from crossing an intruder (field contact)
-        self.side_mask = np.zeros(len(self.x), np.int64)
-        self.grid1 = np.zeros((self.nx, self.nz, 10))
-        self._buf1 = np.zeros((self.threads, self.nx, self.nz, 10))
-        self._grid_mv = np.zeros((self.nx, self.nz, 2))
-        self.dlogJ = np.zeros(len(self.x))
-        self.part_force = np.zeros((len(self.part_names), 2))
-        self.node_force = np.zeros((self.nx, self.nz, 2))  # each node's share of part_force
+    def _init_run_state(self):
+        """Clock, motion, settling and force-record state (after the grid and the parts)."""
         self.time = 0.0
         self.step_count = 0
         self.motion_time = None  # set by start_motion()
-        self.gravity_scale = 1.0 if start == "geostatic" else 0.0
+        self.gravity_scale = 1.0 if self.start == "geostatic" else 0.0
         self.damping_rate = 0.0
-        self.rest_force = np.zeros((len(self.part_names), 2))
+        self.rest_force = np.zeros_like(self.part_force)
         self._static_force = None  # Simulation.static_force, computed on first use
         self._hist_t, self._hist_f, self._hist_pos = [], [], []
-        self.v_limit = 10.0 * np.sqrt(2.0 * max(self.g, 1e-12) * self.nz * dx) + 10.0 * vmax
+        self.v_limit = (10.0 * np.sqrt(2.0 * max(self.g, 1e-12) * self.nz * self.bed.dx)
+                        + 10.0 * self._vmax)
 
     # ------------------------------------------------------------------ setup
     @staticmethod
@@ -414,28 +434,33 @@ class Simulation:
         self.stress = np.zeros((n, 4))
         self.J = np.ones(n)
         if self.start == "geostatic":
-            depth = bed.height - pts[:, 1]
-            szz = -mat.rho_c * self.g * depth
-            k0 = 1.0 - mat.mu_c
+            szz, k0, self.J = self._geostatic(bed.height - pts[:, 1])
             self.stress[:, K.SZZ] = szz
             self.stress[:, K.SXX] = k0 * szz
             self.stress[:, K.SYY] = k0 * szz
-            p = -(1.0 + 2.0 * k0) * szz / 3.0
-            # elastic compression consistent with the pressure (P = -K ln J)
-            self.J = np.exp(-np.maximum(p, 1e-12 * mat.bulk) / mat.bulk)
             self.vol0 = self.vol0 / self.J  # keep the initial volume = cell volume / ppc^2
             self.mass = self.vol0 * mat.rho_c
 
+    def _geostatic(self, depth):
+        """The K0 start at ``depth`` (n,): sigma_zz (n,), K0 = 1 - mu_c (Jaky; the horizontal
+        stresses are K0 sigma_zz) and the elastic J (n,) of that pressure (P = -K ln J)."""
+        mat = self.material
+        szz = -mat.rho_c * self.g * depth
+        k0 = 1.0 - mat.mu_c
+        p = -(1.0 + 2.0 * k0) * szz / 3.0
+        return szz, k0, np.exp(-np.maximum(p, 1e-12 * mat.bulk) / mat.bulk)
+
     # ------------------------------------------------------------------ the step
     def _field_box(self):
-        """(i0, i1, j0, j1): the nodes a material point can reach through an intruder."""
+        """(i0, i1, j0, j1) (3D: and k0, k1): the nodes a point can reach through an intruder."""
         if self.contact_model != "field" or not len(self.intruders):
-            return (0, 0, 0, 0)
+            return (0,) * (2 * self.origin.size)
         dx = self.bed.dx
         r = (self._reach + 2.0 * dx)[:, None]
         lo = np.floor(((self.int_pos - r).min(axis=0) - self.origin) / dx).astype(int)
         hi = np.ceil(((self.int_pos + r).max(axis=0) - self.origin) / dx).astype(int) + 1
-        return (max(lo[0], 0), min(hi[0], self.nx), max(lo[1], 0), min(hi[1], self.nz))
+        shape = self.grid_m.shape  # (nx, nz), or (nx, ny, nz) in 3D
+        return tuple(int(b) for a in range(len(lo)) for b in (max(lo[a], 0), min(hi[a], shape[a])))
 
     def _p2g(self):
         self._box = self._field_box()
@@ -616,20 +641,20 @@ class Simulation:
         Returns
         -------
         t : (n,) float, time since motion started
-        force : (n, n_parts, 2) float, N per metre of thickness
-        position : (n, n_intruders, 2) float, intruder origin positions
+        force : (n, n_parts, 2) float (3 in 3D), N per metre of thickness (N in 3D)
+        position : (n, n_intruders, 2 or 3) float, intruder origin positions
         """
         if subtract_rest is not None:
             subtract = "rest" if subtract_rest else None
         if subtract not in ("static", "rest", None):
             raise InputError(f"subtract must be 'static', 'rest' or None, got {subtract!r}")
         t = np.array(self._hist_t)
-        f = np.array(self._hist_f).reshape(len(t), len(self.part_names), 2)
+        f = np.array(self._hist_f).reshape((len(t),) + self.part_force.shape)
         if subtract == "static":
             f = f - self.static_force()[None]
         elif subtract == "rest":
             f = f - self.rest_force[None]
-        pos = np.array(self._hist_pos).reshape(len(t), len(self.intruders), 2)
+        pos = np.array(self._hist_pos).reshape((len(t),) + self.int_pos.shape)
         return t, f, pos
 
     def steady_force(self, window, part=0, n_batches=10):
