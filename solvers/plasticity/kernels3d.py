@@ -1,0 +1,610 @@
+"""Numba kernels of the 3D MPM step (private; the driver is ``simulation3d.py``).
+
+The same scheme as the plane-strain kernels (:mod:`.kernels`), whose helpers it shares: the
+B-spline weights, the point blocks, the constitutive update (:func:`.kernels._stress_update`, one
+function for both solvers) and the contact velocity (:func:`.kernels._contact_velocity3`).
+
+Layout of the state arrays (n material points, grid of nx by ny by nz nodes, node (i, j, k) at
+``origin + (i, j, k) * dx``; axes (x, y, z), z up):
+
+* ``x``, ``v`` : (n, 3) float64, positions and velocities
+* ``C``      : (n, 3, 3) float64, APIC affine matrix, also the velocity gradient
+  ``C[a, b] = d v_a / d x_b``
+* ``J``      : (n,) float64, volume ratio det F (density rho_c / J)
+* ``stress`` : (n, 6) float64, Cauchy stress (sxx, syy, szz, syz, sxz, sxy)
+* ``grid``   : (nx, ny, nz, 4) float64, mass and momentum; the grid update turns the momentum
+  into the node velocity in place (``grid[..., 1:4]``)
+* ``grid_v_star`` : (nx, ny, nz, 3) float64, the transferred velocity alone (for FLIP)
+* ``grid1``  : (nx, ny, nz, 14) float64, the field contact's second velocity field near the
+  intruders (components in :data:`F1_MASS` ...), and ``side_mask`` (n,) int64, each point's
+  stencil nodes that are through a body (27 bits, bit 9 i + 3 j + k)
+
+Intruders are boxes in their body frame (``bodies`` = (pos (m, 3), rot (m, 3, 3), half (m, 3)):
+centre, rotation whose columns are the body axes in the world frame, half extents). A zero half
+extent is a zero-thickness rectangular plate; a node exactly on it belongs to the side its body
+axis points to (the 2D solver's rule: a node on a plate belongs to the side to its left).
+
+Kernels that loop over material points split them into ``n_blocks`` contiguous blocks run under
+``prange``; P2G scatters into one grid buffer per block and reduces afterwards (no atomics,
+deterministic sums for a given block count).
+"""
+
+import numpy as np
+from numba import njit, prange
+
+from .kernels import (CONTACT_COULOMB, _block_bounds, _bspline_weights, _contact_velocity3,
+                      _exp_small, _log_near_one, _stress_update)
+
+# Stress component indices.
+XX, YY, ZZ, YZ, XZ, XY = 0, 1, 2, 3, 4, 5
+
+# Components of the second field grid1 (field contact).
+F1_MASS = 0          # mass
+F1_MOM = 1           # momentum plus internal impulse (3); the node velocity after the update
+F1_MOM_STAR = 4      # transferred momentum alone (3); transferred velocity after the update
+F1_NORMAL = 7        # mass-weighted outward normal of the points seeing the node through a body (3)
+F1_BODY = 10         # mass-weighted intruder index
+F1_FRONT = 11        # mass-weighted outward normal of the near points of the first field (3)
+F1_SIZE = 14
+
+NO_WALL = -(1 << 30)  # a wall index outside every grid: no upper wall in z
+
+# Which components are the x, y, z components of vectors (reversed when folded at a wall).
+MAIN_AXIS = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], np.bool_)
+FIELD1_AXIS = np.zeros((3, F1_SIZE), np.bool_)
+for _a in range(3):
+    for _c in (F1_MOM, F1_MOM_STAR, F1_NORMAL, F1_FRONT):
+        FIELD1_AXIS[_a, _c + _a] = True
+
+
+@njit(cache=True, inline="always")
+def _pick(i, a, b, c):
+    return a if i == 0 else (b if i == 1 else c)
+
+
+# ---------------------------------------------------------------------------- box geometry
+@njit(cache=True, inline="always")
+def _to_body(px, py, pz, k, pos, rot):
+    """World point -> body frame of intruder k (R^T (p - centre))."""
+    rx = px - pos[k, 0]
+    ry = py - pos[k, 1]
+    rz = pz - pos[k, 2]
+    return (rot[k, 0, 0] * rx + rot[k, 1, 0] * ry + rot[k, 2, 0] * rz,
+            rot[k, 0, 1] * rx + rot[k, 1, 1] * ry + rot[k, 2, 1] * rz,
+            rot[k, 0, 2] * rx + rot[k, 1, 2] * ry + rot[k, 2, 2] * rz)
+
+
+@njit(cache=True)
+def _box_sdf(px, py, pz, k, pos, rot, half):
+    """Signed distance (negative inside) of a world point to box k and the outward unit
+    normal (the distance's gradient, world frame). For a zero-thickness plate the normal
+    points to the point's side; on the plate itself, along the body axis of zero extent."""
+    b0, b1, b2 = _to_body(px, py, pz, k, pos, rot)
+    q0 = abs(b0) - half[k, 0]
+    q1 = abs(b1) - half[k, 1]
+    q2 = abs(b2) - half[k, 2]
+    s0 = 1.0 if b0 >= 0.0 else -1.0
+    s1 = 1.0 if b1 >= 0.0 else -1.0
+    s2 = 1.0 if b2 >= 0.0 else -1.0
+    o0 = max(q0, 0.0)
+    o1 = max(q1, 0.0)
+    o2 = max(q2, 0.0)
+    d = np.sqrt(o0 * o0 + o1 * o1 + o2 * o2)
+    if d > 0.0:
+        g0 = s0 * o0 / d
+        g1 = s1 * o1 / d
+        g2 = s2 * o2 / d
+    else:  # inside or on the surface: the face nearest
+        d = max(q0, max(q1, q2))
+        g0 = s0 if q0 == d else 0.0
+        g1 = s1 if (q1 == d and g0 == 0.0) else 0.0
+        g2 = s2 if (g0 == 0.0 and g1 == 0.0) else 0.0
+    return (d, rot[k, 0, 0] * g0 + rot[k, 0, 1] * g1 + rot[k, 0, 2] * g2,
+            rot[k, 1, 0] * g0 + rot[k, 1, 1] * g1 + rot[k, 1, 2] * g2,
+            rot[k, 2, 0] * g0 + rot[k, 2, 1] * g1 + rot[k, 2, 2] * g2)
+
+
+@njit(cache=True)
+def _segment_hits_box(ax, ay, az, bx, by, bz, k, pos, rot, half):
+    """True when the world segment a-b meets box k (closed), the field contact's test of
+    whether a point and a node lie on the same side of the body's surface.
+
+    Slab clipping in the body frame. An axis of zero half extent is the plane of a
+    zero-thickness plate: the segment meets it only when a and b lie on different sides, an end
+    exactly on the plane counting as on the positive side (so a node on the plate belongs to
+    that side, and a point there sees it through the plate)."""
+    a0, a1, a2 = _to_body(ax, ay, az, k, pos, rot)
+    b0, b1, b2 = _to_body(bx, by, bz, k, pos, rot)
+    t_lo = 0.0
+    t_hi = 1.0
+    for axis in range(3):
+        pa = _pick(axis, a0, a1, a2)
+        pb = _pick(axis, b0, b1, b2)
+        h = half[k, axis]
+        u = pb - pa
+        if h > 0.0:
+            if u == 0.0:
+                if abs(pa) > h:
+                    return False
+                continue
+            t1 = (-h - pa) / u
+            t2 = (h - pa) / u
+            if t1 > t2:
+                t1, t2 = t2, t1
+        else:
+            if (pa >= 0.0) == (pb >= 0.0):
+                return False
+            t1 = pa / (pa - pb)
+            t2 = t1
+        t_lo = max(t_lo, t1)
+        t_hi = min(t_hi, t2)
+        if t_lo > t_hi:
+            return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _nearest_intruder(px, py, pz, pos, reach):
+    """Index of the intruder whose centre is nearest the point within its ``reach``, or -1."""
+    best = -1
+    best_r2 = 1e300
+    for k in range(pos.shape[0]):
+        if reach[k] < 0.0:
+            continue
+        rx = px - pos[k, 0]
+        ry = py - pos[k, 1]
+        rz = pz - pos[k, 2]
+        r2 = rx * rx + ry * ry + rz * rz
+        if r2 <= reach[k] * reach[k] and r2 < best_r2:
+            best = k
+            best_r2 = r2
+    return best
+
+
+@njit(cache=True, inline="always")
+def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
+    """Which of a point's 27 stencil nodes (base ix, iy, iz) lie through an intruder from it.
+
+    Returns (mask, k, nx, ny, nz): the 27-bit mask, the nearest intruder within reach (-1 if
+    none) and the outward unit normal of its surface at the point."""
+    pos, rot, half = bodies
+    best = _nearest_intruder(px, py, pz, pos, reach)
+    if best < 0:
+        return 0, -1, 0.0, 0.0, 0.0
+    mask = 0
+    for i in range(3):
+        xn = origin[0] + (ix + i) * dx
+        for j in range(3):
+            yn = origin[1] + (iy + j) * dx
+            for k in range(3):
+                zn = origin[2] + (iz + k) * dx
+                if _segment_hits_box(px, py, pz, xn, yn, zn, best, pos, rot, half):
+                    mask |= 1 << (9 * i + 3 * j + k)
+    _, nxo, nyo, nzo = _box_sdf(px, py, pz, best, pos, rot, half)
+    return mask, best, nxo, nyo, nzo
+
+
+# ---------------------------------------------------------------------------- P2G
+@njit(cache=True, parallel=True, fastmath=True)
+def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_star, buf,
+         bodies, reach, box, side_mask, grid1, buf1):
+    """Scatter mass, APIC momentum and internal force (dt * div sigma) to the grid.
+
+    ``buf`` (n_blocks, nx, ny, nz, 7) is scratch (mass, momentum, impulse per block); ``grid``
+    and ``grid_v_star`` are overwritten. Material that sees a node through an intruder goes to
+    the node's second field ``grid1`` (only the node box ``box`` = (i0, i1, j0, j1, k0, k1) of
+    it and of ``buf1`` (n_blocks, nx, ny, nz, 14) is touched) and sets the node's bit in
+    ``side_mask``, as in the 2D :func:`.kernels._p2g`.
+    """
+    n = x.shape[0]
+    inv_dx = 1.0 / dx
+    dinv = 4.0 * inv_dx * inv_dx  # APIC D^-1 for quadratic B-splines
+    nx, ny, nz = grid.shape[0], grid.shape[1], grid.shape[2]
+    i0, i1, j0, j1, k0, k1 = box
+    for b in prange(n_blocks):
+        bb = buf[b]
+        b1 = buf1[b]
+        bb[:, :, :, :] = 0.0
+        b1[i0:i1, j0:j1, k0:k1, :] = 0.0
+        start, end = _block_bounds(n, n_blocks, b)
+        for p in range(start, end):
+            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
+            iy, fy, wy0, wy1, wy2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
+            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 2] - origin[2]) * inv_dx)
+            mask, kp, pnx, pny, pnz = _point_sides(x[p, 0], x[p, 1], x[p, 2], ix, iy, iz,
+                                                   origin, dx, bodies, reach)
+            side_mask[p] = mask
+            m = mass[p]
+            # force on node i: -V sigma . grad w_i, grad w_i = w_i D^-1 (x_i - x_p)
+            kf = -dt * vol0[p] * J[p] * dinv
+            sxx = kf * stress[p, XX]
+            syy = kf * stress[p, YY]
+            szz = kf * stress[p, ZZ]
+            syz = kf * stress[p, YZ]
+            sxz = kf * stress[p, XZ]
+            sxy = kf * stress[p, XY]
+            mvx = m * v[p, 0]
+            mvy = m * v[p, 1]
+            mvz = m * v[p, 2]
+            a00, a01, a02 = m * C[p, 0, 0], m * C[p, 0, 1], m * C[p, 0, 2]
+            a10, a11, a12 = m * C[p, 1, 0], m * C[p, 1, 1], m * C[p, 1, 2]
+            a20, a21, a22 = m * C[p, 2, 0], m * C[p, 2, 1], m * C[p, 2, 2]
+            for i in range(3):
+                wx = _pick(i, wx0, wx1, wx2)
+                dpx = (i - fx) * dx
+                for j in range(3):
+                    wxy = wx * _pick(j, wy0, wy1, wy2)
+                    dpy = (j - fy) * dx
+                    for k in range(3):
+                        w = wxy * _pick(k, wz0, wz1, wz2)
+                        dpz = (k - fz) * dx
+                        wm = w * m
+                        px_ = w * (mvx + a00 * dpx + a02 * dpz + a01 * dpy)
+                        py_ = w * (mvy + a10 * dpx + a12 * dpz + a11 * dpy)
+                        pz_ = w * (mvz + a20 * dpx + a22 * dpz + a21 * dpy)
+                        fx_ = w * (sxx * dpx + sxy * dpy + sxz * dpz)
+                        fy_ = w * (sxy * dpx + syy * dpy + syz * dpz)
+                        fz_ = w * (sxz * dpx + syz * dpy + szz * dpz)
+                        gi, gj, gk = ix + i, iy + j, iz + k
+                        if mask & (1 << (9 * i + 3 * j + k)):
+                            c = b1[gi, gj, gk]
+                            c[F1_MASS] += wm
+                            c[F1_MOM] += px_ + fx_
+                            c[F1_MOM + 1] += py_ + fy_
+                            c[F1_MOM + 2] += pz_ + fz_
+                            c[F1_MOM_STAR] += px_
+                            c[F1_MOM_STAR + 1] += py_
+                            c[F1_MOM_STAR + 2] += pz_
+                            c[F1_NORMAL] += wm * pnx
+                            c[F1_NORMAL + 1] += wm * pny
+                            c[F1_NORMAL + 2] += wm * pnz
+                            c[F1_BODY] += wm * kp
+                        else:
+                            if kp >= 0:  # the grains' own field next to a body: its normal
+                                b1[gi, gj, gk, F1_FRONT] += wm * pnx
+                                b1[gi, gj, gk, F1_FRONT + 1] += wm * pny
+                                b1[gi, gj, gk, F1_FRONT + 2] += wm * pnz
+                            c = bb[gi, gj, gk]
+                            c[0] += wm
+                            c[1] += px_
+                            c[2] += py_
+                            c[3] += pz_
+                            c[4] += fx_
+                            c[5] += fy_
+                            c[6] += fz_
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                sm = 0.0
+                for b in range(n_blocks):
+                    sm += buf[b, i, j, k, 0]
+                grid[i, j, k, 0] = sm
+                for a in range(3):
+                    sp = 0.0
+                    sf = 0.0
+                    for b in range(n_blocks):
+                        sp += buf[b, i, j, k, 1 + a]
+                        sf += buf[b, i, j, k, 4 + a]
+                    grid[i, j, k, 1 + a] = sp + sf
+                    grid_v_star[i, j, k, a] = sp / sm if sm > 0.0 else 0.0
+    for i in prange(i0, i1):
+        for j in range(j0, j1):
+            for k in range(k0, k1):
+                for c in range(F1_SIZE):
+                    acc = 0.0
+                    for b in range(n_blocks):
+                        acc += buf1[b, i, j, k, c]
+                    grid1[i, j, k, c] = acc
+
+
+# ---------------------------------------------------------------------------- walls
+@njit(cache=True)
+def _fold_axis(g, lo, hi, is_normal):
+    """Mirror walls at node layers ``lo`` and ``hi`` (an index outside the array: no wall) along axis 0 of
+    ``g`` (n0, n1, n2, nc): each ghost layer's sums go to its mirror layer with the wall-normal
+    components (``is_normal`` (nc,)) reversed, and are emptied; on a wall layer the sums double
+    and the normal components vanish. This is what mirror images of the material points would
+    put on the real nodes (the 2D :func:`.kernels._fold_walls`)."""
+    n0, n1, n2, nc = g.shape
+    for a in range(n1):
+        for b in range(n2):
+            for kk in range(1, 4):
+                for side in range(2):
+                    w, gh = (lo + kk, lo - kk) if side == 0 else (hi - kk, hi + kk)
+                    if 0 <= gh < n0 and 0 <= w < n0:
+                        for c in range(nc):
+                            g[w, a, b, c] += -g[gh, a, b, c] if is_normal[c] else g[gh, a, b, c]
+                            g[gh, a, b, c] = 0.0
+            for wall in (lo, hi):
+                if 0 <= wall < n0:
+                    for c in range(nc):
+                        g[wall, a, b, c] = 0.0 if is_normal[c] else 2.0 * g[wall, a, b, c]
+
+
+@njit(cache=True)
+def _mirror_axis(g, lo, hi, is_normal, c0, c1, zero_normal):
+    """Ghost layers along axis 0 of ``g`` = mirror images of the real ones for components
+    c0:c1 (a velocity: the normal component reversed; zero on the wall layers if
+    ``zero_normal``)."""
+    n0, n1, n2, _ = g.shape
+    for a in range(n1):
+        for b in range(n2):
+            for wall in (lo, hi):
+                if zero_normal and 0 <= wall < n0:
+                    for c in range(c0, c1):
+                        if is_normal[c]:
+                            g[wall, a, b, c] = 0.0
+            for kk in range(1, 4):
+                for side in range(2):
+                    w, gh = (lo + kk, lo - kk) if side == 0 else (hi - kk, hi + kk)
+                    if 0 <= gh < n0 and 0 <= w < n0:
+                        for c in range(c0, c1):
+                            g[gh, a, b, c] = -g[w, a, b, c] if is_normal[c] else g[w, a, b, c]
+
+
+@njit(cache=True)
+def _fold_walls(g, walls, axis_mask):
+    """Fold the ghost nodes of ``g`` (nx, ny, nz, nc) at the side walls x, the side walls y and
+    the floor, in that order (corner ghosts travel through both folds, as their images
+    would). ``walls`` = (i_lo, i_hi, j_lo, j_hi, k_lo); ``axis_mask`` (3, nc): the x, y, z
+    vector components."""
+    _fold_axis(g, walls[0], walls[1], axis_mask[0])
+    _fold_axis(g.transpose(1, 0, 2, 3), walls[2], walls[3], axis_mask[1])
+    _fold_axis(g.transpose(2, 1, 0, 3), walls[4], NO_WALL, axis_mask[2])
+
+
+@njit(cache=True)
+def _mirror_ghosts(g, walls, axis_mask, c0, c1, zero_normal=True):
+    """Refill the ghost nodes' components c0:c1 of ``g`` from their mirrors (x, y, floor);
+    ``zero_normal``: and zero the wall-normal components on the wall planes."""
+    _mirror_axis(g, walls[0], walls[1], axis_mask[0], c0, c1, zero_normal)
+    _mirror_axis(g.transpose(1, 0, 2, 3), walls[2], walls[3], axis_mask[1], c0, c1, zero_normal)
+    _mirror_axis(g.transpose(2, 1, 0, 3), walls[4], NO_WALL, axis_mask[2], c0, c1, zero_normal)
+
+
+# ---------------------------------------------------------------------------- grid update
+@njit(cache=True, inline="always")
+def _wall_share(i, j, k, walls):
+    """Weight of a node in the force sums: a node on a wall plane shares its force with its
+    mirror image (1/2 per wall); -1 for a ghost node."""
+    if i < walls[0] or i > walls[1] or j < walls[2] or j > walls[3] or k < walls[4]:
+        return -1.0
+    return ((0.5 if i == walls[0] or i == walls[1] else 1.0)
+            * (0.5 if j == walls[2] or j == walls[3] else 1.0) * (0.5 if k == walls[4] else 1.0))
+
+
+@njit(cache=True, parallel=True, fastmath=True)
+def _grid_update(grid, origin, dx, dt, gravity, damping, walls, bodies, vel, contact, mu_w,
+                 part_force, grid1, box, front, reach, field_wall_normal):
+    """Momentum to velocity, gravity, damping, bed walls, intruder contact (field contact).
+
+    ``grid[..., 1:4]`` becomes the node velocity in place; ``part_force`` (n_int, 3) is set to
+    the force of the grains on each intruder. Walls: smooth symmetry planes at node layers
+    ``walls`` = (i_lo, i_hi, j_lo, j_hi, k_lo) (:func:`_fold_walls`, :func:`_mirror_ghosts`).
+    Contact: :func:`_field_contact`.
+
+    ``field_wall_normal`` False zeroes the wall-normal velocity of the second field on the wall
+    planes, as of the first (the symmetry); True keeps it, the 2D solver's rule (its second
+    field keeps the step's gravity there), for the plane-strain identity check.
+    """
+    nx, ny, nz = grid.shape[0], grid.shape[1], grid.shape[2]
+    part_force[:, :] = 0.0
+    i0, i1, j0, j1, k0, k1 = box
+    # the second field lives in the node box alone: fold and mirror it there
+    near = grid1[i0:i1, j0:j1, k0:k1]
+    near_walls = walls - np.array([i0, i0, j0, j0, k0])
+    _fold_walls(grid, walls, MAIN_AXIS)
+    _fold_walls(near, near_walls, FIELD1_AXIS)
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                m = grid[i, j, k, 0]
+                for a in range(3):
+                    grid[i, j, k, 1 + a] = ((grid[i, j, k, 1 + a] / m + dt * gravity[a]) * damping
+                                            if m > 0.0 else 0.0)
+    _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravity, damping,
+                   bodies, vel, contact, mu_w, part_force)
+    _mirror_ghosts(near, near_walls, FIELD1_AXIS, F1_MOM, F1_MOM_STAR + 3, not field_wall_normal)
+    _mirror_ghosts(grid, walls, MAIN_AXIS, 1, 4)
+
+
+@njit(cache=True, inline="always")
+def _constrain(g, c0, m, share, nvec, vb, coulomb, mu, inv_dt, part_force, k):
+    """Apply the contact velocity to the velocity g[c0:c0+3] of a node of mass m pressing on
+    a surface of outward normal nvec, adding the momentum it costs to part k's force."""
+    vx, vy, vz = g[c0], g[c0 + 1], g[c0 + 2]
+    cvx, cvy, cvz, touching = _contact_velocity3(vx, vy, vz, vb[0], vb[1], vb[2], nvec[0],
+                                                 nvec[1], nvec[2], coulomb, mu)
+    if touching:
+        part_force[k, 0] -= share * m * (cvx - vx) * inv_dt
+        part_force[k, 1] -= share * m * (cvy - vy) * inv_dt
+        part_force[k, 2] -= share * m * (cvz - vz) * inv_dt
+        g[c0] = cvx
+        g[c0 + 1] = cvy
+        g[c0 + 2] = cvz
+
+
+@njit(cache=True, fastmath=True)
+def _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravity, damping,
+                   bodies, vel, contact, mu_w, part_force):
+    """Grid update of the second velocity field, where the grains meet the intruders (the 2D
+    :func:`.kernels._field_contact` in 3D): the material that sees a node through a body takes
+    the body's velocity there if it approaches the surface along its points' mean outward
+    normal; the grains' own field is constrained the same way at nodes less than ``front``
+    cells in front of the surface. The momentum that costs is the grains' force on the body.
+    """
+    pos, rot, half = bodies
+    i0, i1, j0, j1, k0, k1 = box
+    inv_dt = 1.0 / dt
+    nvec = np.empty(3)
+    for i in range(i0, i1):
+        xi = origin[0] + i * dx
+        for j in range(j0, j1):
+            yj = origin[1] + j * dx
+            for l in range(k0, k1):
+                c = grid1[i, j, l]
+                m1 = c[F1_MASS]
+                n0 = np.sqrt(c[F1_FRONT] ** 2 + c[F1_FRONT + 1] ** 2 + c[F1_FRONT + 2] ** 2)
+                share = _wall_share(i, j, l, walls)
+                if (m1 <= 0.0 and n0 <= 0.0) or share < 0.0:
+                    continue  # (ghost nodes are refilled from their mirrors afterwards)
+                zl = origin[2] + l * dx
+                k = _nearest_intruder(xi, yj, zl, pos, reach)
+                if k < 0:
+                    k = int(c[F1_BODY] / m1 + 0.5) if m1 > 0.0 else 0
+                sd, sx, sy, sz = _box_sdf(xi, yj, zl, k, pos, rot, half)
+                coulomb = contact[k] == CONTACT_COULOMB
+                if m1 > 0.0:
+                    for a in range(3):
+                        c[F1_MOM + a] = (c[F1_MOM + a] / m1 + dt * gravity[a]) * damping
+                        c[F1_MOM_STAR + a] /= m1
+                    nn = np.sqrt(c[F1_NORMAL] ** 2 + c[F1_NORMAL + 1] ** 2 + c[F1_NORMAL + 2] ** 2)
+                    for a in range(3):
+                        nvec[a] = c[F1_NORMAL + a] / nn if nn > 0.0 else _pick(a, sx, sy, sz)
+                    _constrain(c, F1_MOM, m1, share, nvec, vel[k], coulomb, mu_w[k], inv_dt,
+                               part_force, k)
+                m0 = grid[i, j, l, 0]
+                if front <= 0.0 or m0 <= 0.0 or n0 <= 0.0 or sd >= front * dx:
+                    continue
+                for a in range(3):
+                    nvec[a] = c[F1_FRONT + a] / n0
+                _constrain(grid[i, j, l], 1, m0, share, nvec, vel[k], coulomb, mu_w[k], inv_dt,
+                           part_force, k)
+
+
+# ---------------------------------------------------------------------------- G2P
+# fastmath without "nnan" (and "ninf"): those would let LLVM assume away the NaN check below
+@njit(cache=True, parallel=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
+def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, hi, status,
+         side_mask, grid1, bodies, reach):
+    """Gather velocity and APIC matrix, advect, and record each point's ln det(I + dt C).
+
+    As the 2D :func:`.kernels._g2p` (no J-bar): v = v_pic + flip (v_old - sum w v_star);
+    positions and C follow the updated grid; a point reads the nodes of its ``side_mask``
+    from the second field; a point whose step would cross an intruder's surface is held.
+    ``status`` (n_blocks, 4): largest squared speed, points outside the safe box [lo, hi],
+    NaN velocities, held points.
+    """
+    n = x.shape[0]
+    inv_dx = 1.0 / dx
+    dinv = 4.0 * inv_dx * inv_dx
+    pos, rot, half = bodies
+    for b in prange(n_blocks):
+        start, end = _block_bounds(n, n_blocks, b)
+        vmax2 = 0.0
+        n_out = 0
+        n_nan = 0
+        n_held = 0
+        vp = np.empty(3)
+        vs = np.empty(3)
+        cp = np.empty((3, 3))
+        for p in range(start, end):
+            ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
+            iy, fy, wy0, wy1, wy2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
+            iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 2] - origin[2]) * inv_dx)
+            mask = side_mask[p]
+            vp[:] = 0.0
+            vs[:] = 0.0
+            cp[:, :] = 0.0
+            for i in range(3):
+                wx = _pick(i, wx0, wx1, wx2)
+                dpx = (i - fx) * dx
+                for j in range(3):
+                    wxy = wx * _pick(j, wy0, wy1, wy2)
+                    dpy = (j - fy) * dx
+                    for k in range(3):
+                        w = wxy * _pick(k, wz0, wz1, wz2)
+                        dpz = (k - fz) * dx
+                        through = mask & (1 << (9 * i + 3 * j + k))
+                        for a in range(3):
+                            if through:
+                                g = grid1[ix + i, iy + j, iz + k, F1_MOM + a]
+                                gs = grid1[ix + i, iy + j, iz + k, F1_MOM_STAR + a]
+                            else:
+                                g = grid[ix + i, iy + j, iz + k, 1 + a]
+                                gs = grid_v_star[ix + i, iy + j, iz + k, a]
+                            vp[a] += w * g
+                            vs[a] += w * gs
+                            wg = w * g
+                            cp[a, 0] += wg * dpx
+                            cp[a, 1] += wg * dpy
+                            cp[a, 2] += wg * dpz
+            for a in range(3):
+                v[p, a] = vp[a] + flip * (v[p, a] - vs[a])
+                for c in range(3):
+                    C[p, a, c] = cp[a, c] * dinv
+            if mask != 0 and _move_hits_intruder(x[p, 0], x[p, 1], x[p, 2], dt * vp[0],
+                                                 dt * vp[1], dt * vp[2], pos, rot, half, reach):
+                n_held += 1
+            else:
+                for a in range(3):
+                    x[p, a] += dt * vp[a]
+            dlogJ[p] = _log_near_one(_det_step(C[p], dt))
+            s2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
+            if s2 != s2:
+                n_nan += 1
+            elif s2 > vmax2:
+                vmax2 = s2
+            if not (lo[0] <= x[p, 0] <= hi[0] and lo[1] <= x[p, 1] <= hi[1]
+                    and lo[2] <= x[p, 2] <= hi[2]):
+                n_out += 1
+        status[b, 0] = vmax2
+        status[b, 1] = n_out
+        status[b, 2] = n_nan
+        status[b, 3] = n_held
+
+
+@njit(cache=True, inline="always")
+def _det_step(c, dt):
+    """det(I + dt c) of a 3 x 3 velocity gradient ``c``: the step's volume ratio."""
+    a00 = 1.0 + dt * c[0, 0]
+    a11 = 1.0 + dt * c[1, 1]
+    a22 = 1.0 + dt * c[2, 2]
+    a01 = dt * c[0, 1]
+    a02 = dt * c[0, 2]
+    a10 = dt * c[1, 0]
+    a12 = dt * c[1, 2]
+    a20 = dt * c[2, 0]
+    a21 = dt * c[2, 1]
+    return (a00 * (a11 * a22 - a12 * a21) - a01 * (a10 * a22 - a12 * a20)
+            + a02 * (a10 * a21 - a11 * a20))
+
+
+@njit(cache=True, inline="always")
+def _move_hits_intruder(px, py, pz, ux, uy, uz, pos, rot, half, reach):
+    """True when the step from p by u meets the nearest intruder's surface."""
+    k = _nearest_intruder(px, py, pz, pos, reach)
+    if k < 0:
+        return False
+    return _segment_hits_box(px, py, pz, px + ux, py + uy, pz + uz, k, pos, rot, half)
+
+
+# ---------------------------------------------------------------------------- constitutive
+@njit(cache=True, parallel=True, fastmath=True)
+def _constitutive_update(C, J, dlogJ, stress, dt, bulk, shear, mu_c, n_blocks):
+    """J *= exp(dlogJ), then the shared :func:`.kernels._stress_update` with the velocity
+    gradient C for every point."""
+    n = J.shape[0]
+    for b in prange(n_blocks):
+        start, end = _block_bounds(n, n_blocks, b)
+        for p in range(start, end):
+            J[p] *= _exp_small(dlogJ[p])
+            L = C[p]
+            s = stress[p]
+            sxx, syy, szz, syz, sxz, sxy, _ = _stress_update(
+                s[XX], s[YY], s[ZZ], s[YZ], s[XZ], s[XY], L[0, 0], L[0, 1], L[0, 2], L[1, 0],
+                L[1, 1], L[1, 2], L[2, 0], L[2, 1], L[2, 2], J[p], dt, bulk, shear, mu_c)
+            s[XX] = sxx
+            s[YY] = syy
+            s[ZZ] = szz
+            s[YZ] = syz
+            s[XZ] = sxz
+            s[XY] = sxy
+
+
+@njit(cache=True)
+def _points_sdf(x, k, pos, rot, half, out):
+    """Signed distance of each point ``x`` (n, 3) to box k into ``out`` (n,)."""
+    for p in range(x.shape[0]):
+        d, _, _, _ = _box_sdf(x[p, 0], x[p, 1], x[p, 2], k, pos, rot, half)
+        out[p] = d

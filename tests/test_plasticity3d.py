@@ -1,0 +1,273 @@
+"""3D plasticity MPM: each kernel against a slow numpy reference, the shared constitutive update,
+geostatic equilibrium, and the plane-strain limit against the 2D solver."""
+
+import numpy as np
+import pytest
+
+from solvers.plasticity import GLASS_BEADS, InputError
+from solvers.plasticity import kernels as K
+from solvers.plasticity import kernels3d as K3
+from solvers.plasticity.shapes3d import Box, Plate3D, rotation_xz
+from solvers.plasticity.simulation3d import Bed3D, Intruder3D, Simulation3D
+
+import plasticity_naive as naive
+
+DX = 0.01
+CELLS = (5, 4, 4)  # a small grid laid out as Simulation3D lays it out: 3 ghost layers
+SHAPE = tuple(c + 7 for c in CELLS)
+ORIGIN = np.full(3, -3 * DX)
+WALLS = np.array([3, 3 + CELLS[0], 3, 3 + CELLS[1], 3], np.int64)
+
+
+def _random_rotation(rng):
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    q = q * np.sign(np.diag(r))
+    return q if np.linalg.det(q) > 0 else -q
+
+
+def _points(rng, n):
+    return rng.uniform(0, 1, (n, 3)) * np.array(CELLS) * DX
+
+
+def _sym6(S):
+    return np.array([S[0, 0], S[1, 1], S[2, 2], S[1, 2], S[0, 2], S[0, 1]])
+
+
+def _full(s6):
+    sxx, syy, szz, syz, sxz, sxy = s6
+    return np.array([[sxx, sxy, sxz], [sxy, syy, syz], [sxz, syz, szz]])
+
+
+def test_stress_update_matches_naive_3x3():
+    """The one constitutive update both solvers call, against full 3x3 tensor algebra."""
+    rng = np.random.default_rng(11)
+    bulk, shear, mu = 2e6, 1.2e6, 0.38
+    n_plastic = 0
+    for _ in range(300):
+        P0 = rng.uniform(100, 1e4)
+        A = rng.normal(0, 0.3 * P0, (3, 3))
+        S = -P0 * np.eye(3) + 0.5 * (A + A.T)
+        L = rng.normal(0, 1.0, (3, 3))
+        J = np.exp(-rng.uniform(-2e-3, 6e-3))
+        *s_new, plastic = K._stress_update(*_sym6(S), *L.ravel(), J, 1e-4, bulk, shear, mu)
+        n_plastic += plastic
+        ref = naive.constitutive_point3(S, L, J, 1e-4, bulk, shear, mu)
+        np.testing.assert_allclose(s_new, _sym6(ref), rtol=1e-10, atol=1e-9 * P0)
+    assert 30 < n_plastic < 300  # both branches exercised
+
+
+def test_p2g_matches_naive():
+    rng = np.random.default_rng(12)
+    n = 200
+    x = _points(rng, n)
+    v, C = rng.normal(0, 1, (n, 3)), rng.normal(0, 5, (n, 3, 3))
+    mass, vol = rng.uniform(0.5, 2, n), rng.uniform(0.5, 2, n) * 1e-6
+    stress = rng.normal(0, 1e3, (n, 6))
+    dt = 1e-4
+    blocks = 3  # the per-block buffers and their reduction are part of the check
+    grid = np.zeros(SHAPE + (4,))
+    v_star = np.zeros(SHAPE + (3,))
+    grid1 = np.zeros(SHAPE + (K3.F1_SIZE,))
+    none = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)))
+    K3._p2g(x, v, C, mass, vol, np.ones(n), stress, ORIGIN, DX, dt, blocks, grid, v_star,
+            np.zeros((blocks,) + SHAPE + (7,)), none, np.zeros(0), (0,) * 6,
+            np.zeros(n, np.int64), grid1, np.zeros((blocks,) + SHAPE + (K3.F1_SIZE,)))
+    ref_m, ref_p, ref_vs = naive.p2g_3d(x, v, C, mass, vol, stress, ORIGIN, DX, dt, SHAPE)
+    np.testing.assert_allclose(grid[..., 0], ref_m, rtol=0, atol=1e-13 * mass.sum())
+    np.testing.assert_allclose(grid[..., 1:], ref_p, rtol=0, atol=1e-12 * np.abs(ref_p).max())
+    np.testing.assert_allclose(v_star, ref_vs, rtol=1e-10, atol=1e-12)
+
+
+def test_g2p_matches_naive():
+    rng = np.random.default_rng(13)
+    n = 150
+    x = _points(rng, n)
+    v = rng.normal(0, 1, (n, 3))
+    grid = np.zeros(SHAPE + (4,))
+    grid[..., 1:] = rng.normal(0, 1, SHAPE + (3,))
+    v_star = rng.normal(0, 1, SHAPE + (3,))
+    flip, dt = 0.99, 1e-3
+    ref_v, ref_C, ref_x, ref_dlogJ = naive.g2p_3d(x, v, grid[..., 1:], v_star, flip, ORIGIN, DX, dt)
+    C, dlogJ, status = np.zeros((n, 3, 3)), np.zeros(n), np.zeros((2, 4))
+    none = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)))
+    K3._g2p(x, v, C, dlogJ, grid, v_star, flip, ORIGIN, DX, dt, 2, ORIGIN + DX,
+            ORIGIN + (np.array(SHAPE) - 2) * DX, status, np.zeros(n, np.int64),
+            np.zeros(SHAPE + (K3.F1_SIZE,)), none, np.zeros(0))
+    np.testing.assert_allclose(v, ref_v, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(C, ref_C, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(x, ref_x, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(dlogJ, ref_dlogJ, rtol=1e-9, atol=1e-14)
+    assert status[:, 1].sum() == 0 and status[:, 2].sum() == 0
+
+
+def test_wall_fold_equals_explicit_mirror_images():
+    """Folding the ghost nodes at the four side walls and the floor gives what the mirror
+    images of the points (edges and corners included) would put on the real nodes."""
+    rng = np.random.default_rng(14)
+    n = 300
+    x, v, mass = _points(rng, n), rng.normal(0, 1, (n, 3)), rng.uniform(0.5, 2, n)
+    m, p = naive.scatter_mass_momentum(x, v, mass, ORIGIN, DX, SHAPE)
+    grid = np.concatenate([m[..., None], p], axis=-1)
+    K3._fold_walls(grid, WALLS, K3.MAIN_AXIS)
+    W, B = CELLS[0] * DX, CELLS[1] * DX
+    xi, vi, mi = naive.mirror_images(x, v, mass, 0.0, W, 0.0, y_lo=0.0, y_hi=B)
+    pad = max(CELLS) + 4
+    ref_m, ref_p = naive.scatter_mass_momentum(xi, vi, mi, ORIGIN - pad * DX, DX,
+                                               tuple(s + 2 * pad for s in SHAPE))
+    real = tuple(slice(WALLS[2 * a], WALLS[2 * a + 1] + 1) for a in range(2)) + (slice(3, SHAPE[2]),)
+    real_ref = tuple(slice(r.start + pad, r.stop + pad) for r in real)
+    np.testing.assert_allclose(grid[real][..., 0], ref_m[real_ref], rtol=0, atol=1e-12 * mass.sum())
+    np.testing.assert_allclose(grid[real][..., 1:], ref_p[real_ref], rtol=0, atol=1e-12 * mass.sum())
+    ghost = np.ones(SHAPE, bool)
+    ghost[real] = False
+    assert np.all(grid[ghost] == 0.0)
+
+
+def test_ghost_velocities_are_mirror_images():
+    """After the update every ghost node holds its real mirror node's velocity with the
+    normal components of the walls crossed reversed; wall nodes keep no normal velocity."""
+    rng = np.random.default_rng(15)
+    grid = rng.normal(0, 1, SHAPE + (4,))
+    before = grid.copy()
+    K3._mirror_ghosts(grid, WALLS, K3.MAIN_AXIS, 1, 4)
+    walls = [(WALLS[0], WALLS[1]), (WALLS[2], WALLS[3]), (WALLS[4], None)]
+    for idx in np.ndindex(SHAPE):
+        mirror, sign = list(idx), np.ones(3)
+        for a, (lo, hi) in enumerate(walls):
+            if idx[a] < lo:
+                mirror[a], sign[a] = 2 * lo - idx[a], -1.0
+            elif hi is not None and idx[a] > hi:
+                mirror[a], sign[a] = 2 * hi - idx[a], -1.0
+        expected = before[tuple(mirror)][1:].copy()
+        for a, (lo, hi) in enumerate(walls):
+            if mirror[a] in (lo, hi):
+                expected[a] = 0.0
+        np.testing.assert_array_equal(grid[idx][1:], sign * expected, err_msg=str(idx))
+
+
+def test_segment_hits_box_matches_brute_force():
+    rng = np.random.default_rng(16)
+    for half in ([0.03, 0.02, 0.01], [0.03, 0.02, 0.0]):
+        half = np.array(half)
+        pos = np.array([[0.1, 0.2, 0.3]])
+        rot = _random_rotation(rng)[None]
+        checked = hits = 0
+        for _ in range(400):
+            a, b = rng.uniform(-0.05, 0.05, (2, 3))
+            ref = naive.segment_meets_box(a, b, half)
+            if ref is None:
+                continue
+            wa, wb = pos[0] + rot[0] @ a, pos[0] + rot[0] @ b
+            got = K3._segment_hits_box(*wa, *wb, 0, pos, rot, half[None])
+            assert got == ref, (half, a, b)
+            checked += 1
+            hits += ref
+        assert checked > 350 and 40 < hits < checked - 40
+
+
+def test_plate_tie_break_puts_a_node_on_the_plate_on_its_normal_side():
+    """As in 2D: a node exactly on a zero-thickness plate belongs to the side its normal points
+    to; a point on the other side sees it through the plate, a point on that side does not."""
+    pos, rot, half = np.zeros((1, 3)), np.eye(3)[None], np.array([[0.02, 0.02, 0.0]])
+    node = (0.005, -0.003, 0.0)
+    assert K3._segment_hits_box(0.004, 0.0, -0.004, *node, 0, pos, rot, half)
+    assert not K3._segment_hits_box(0.004, 0.0, 0.004, *node, 0, pos, rot, half)
+
+
+def test_box_sdf_matches_naive():
+    rng = np.random.default_rng(17)
+    half = np.array([0.03, 0.02, 0.01])
+    pos, rot = np.array([[0.1, 0.2, 0.3]]), _random_rotation(rng)[None]
+    for _ in range(200):
+        b = rng.uniform(-0.06, 0.06, 3)
+        q = np.abs(b) - half
+        ref = np.linalg.norm(np.maximum(q, 0)) + min(q.max(), 0.0)
+        d, *nrm = K3._box_sdf(*(pos[0] + rot[0] @ b), 0, pos, rot, half[None])
+        assert d == pytest.approx(ref, abs=1e-14)
+        # the normal is the distance's gradient: a small step along it moves d by the step
+        h = 1e-7
+        d2, *_ = K3._box_sdf(*(pos[0] + rot[0] @ b + h * np.array(nrm)), 0, pos, rot, half[None])
+        assert d2 - d == pytest.approx(h, rel=1e-4)
+
+
+def test_geostatic_3d_start():
+    """Settled 3D bed: every point deeper than 2 cells (those at the four side walls and the
+    floor included) within 1 % of rho_c g depth, horizontal stresses within 1 % of K0 times it,
+    nothing opened. Measured: 0.63 % and 0.19 % at worst."""
+    bed = Bed3D(width=0.06, breadth=0.06, height=0.08, dx=0.01)
+    sim = Simulation3D(bed, GLASS_BEADS, [], threads=1)
+    sim.settle(duration=20 * bed.height / sim.material.p_wave_speed)
+    depth = bed.height - sim.x[:, 2]
+    deep = depth > 2 * bed.dx
+    szz = sim.stress[deep, K3.ZZ]
+    ratio = -szz / (GLASS_BEADS.rho_c * 9.81 * depth[deep])
+    assert np.all(sim.J < 1.0)
+    assert np.max(np.abs(ratio - 1)) < 0.01
+    for comp in (K3.XX, K3.YY):
+        k0 = sim.stress[deep, comp] / szz
+        assert np.max(np.abs(k0 / (1 - GLASS_BEADS.mu_c) - 1)) < 0.01
+
+
+def test_input_checks_3d():
+    with pytest.raises(InputError, match="whole number"):
+        Bed3D(width=0.105, breadth=0.1, height=0.1, dx=0.01)
+    with pytest.raises(InputError, match="more than one zero"):
+        Box((0.1, 0.0, 0.0))
+    with pytest.raises(InputError, match="rotation"):
+        Intruder3D(Plate3D(0.02, 0.02), rotation=2 * np.eye(3))
+    bed = Bed3D(width=0.1, breadth=0.1, height=0.1, dx=0.01)
+    far = Intruder3D(Plate3D(0.02, 0.02), position=(0.5, 0.05, 0.05))
+    with pytest.raises(InputError, match="outside the grid"):
+        Simulation3D(bed, GLASS_BEADS, [far])
+    assert np.allclose(rotation_xz(0.3)[:, 2], [-np.sin(0.3), 0, np.cos(0.3)])
+
+
+def _slab_and_plane(mode="passive", cells=8, slab_cells=2, wall_rule_2d=False):
+    from solvers.plasticity.studies.rankine import rankine_simulation
+    s2, w2, _, _ = rankine_simulation(mode, cells=cells, threads=1)
+    s3, w3, _, breadth = rankine_simulation(mode, cells=cells, threads=1, slab_cells=slab_cells)
+    s3.field_wall_normal = wall_rule_2d
+    return s2, w2, s3, w3, breadth
+
+
+def test_slab_between_smooth_walls_is_the_2d_solver_to_round_off():
+    """A 3D slab two cells thick between smooth walls y = 0, y = B is plane strain by symmetry;
+    with the 2D solver's rule for the second field on the wall planes
+    (``field_wall_normal``) every 3D point moves as its 2D twin to round-off: the whole 3D step
+    (27-node transfers, the five-wall fold, the box field contact, the 3x3 stress update) against
+    the 2D solver, here for a Rankine wall block settling and then pushed into the bed.
+    Measured over 400 steps: positions 1e-16 m, velocities 1e-14 m/s, stresses 1e-8 Pa."""
+    s2, w2, s3, w3, B = _slab_and_plane(wall_rule_2d=True)
+    w2.ramp_time = w3.ramp_time = 20 * s2.dt
+    assert s3.dt == s2.dt and len(s3.x) == 4 * len(s2.x)
+    twin = {(round(x / s2.bed.dx * 4), round(z / s2.bed.dx * 4)): i for i, (x, z) in enumerate(s2.x)}
+    idx = np.array([twin[(round(x / s2.bed.dx * 4), round(z / s2.bed.dx * 4))] for x, _, z in s3.x])
+    s2.damping_rate = s3.damping_rate = s2.material.p_wave_speed / s2.bed.height
+    for step in range(160):
+        if step == 80:  # settled a while; now move the wall
+            s2.damping_rate = s3.damping_rate = 0.0
+            s2.start_motion()
+            s3.start_motion()
+        s2.step()
+        s3.step()
+        np.testing.assert_allclose(s3.part_force[0, [0, 2]], s2.part_force[0] * B, rtol=1e-9, atol=1e-9)
+    assert np.abs(s3.x[:, [0, 2]] - s2.x[idx]).max() < 1e-14
+    assert np.abs(s3.v[:, [0, 2]] - s2.v[idx]).max() < 1e-11
+    assert np.abs(s3.v[:, 1]).max() < 1e-13
+    np.testing.assert_allclose(s3.stress[:, [K3.XX, K3.ZZ, K3.XZ, K3.YY]], s2.stress[idx], rtol=0,
+                               atol=1e-9 * np.abs(s2.stress).max())
+    assert np.abs(s3.stress[:, [K3.YZ, K3.XY]]).max() < 1e-9 * np.abs(s2.stress).max()
+    assert s3.int_pos[0, 0] - 0.5 * 6 * s2.bed.dx > 0.5 * 60 * s2.dt * 0.05  # the wall moved
+
+
+def test_rankine_passive_3d_slab():
+    """The 3D solver's Rankine passive force on a smooth wall between smooth side walls, 8 cells
+    per H, against 0.5 K_p rho g H^2 (the 2D test's 3 %) and against the 2D solver at the same
+    resolution. Measured: 3D 0.9783, 2D 0.9786 of the exact force (slab 2 and 4 cells thick
+    alike); the 3D default zeroes the second field's normal velocity on the wall planes, the
+    only difference from the 2D solver here (previous test)."""
+    from solvers.plasticity.studies.rankine import rankine_case
+    r3, d3 = rankine_case("passive", cells=8, threads=1, slab_cells=2)
+    r2, d2 = rankine_case("passive", cells=8, threads=1)
+    assert abs(r3 - 1) < 0.03, r3
+    assert abs(r3 / r2 - 1) < 0.002, (r3, r2)
