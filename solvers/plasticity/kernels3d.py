@@ -62,6 +62,13 @@ def _pick(i, a, b, c):
     return a if i == 0 else (b if i == 1 else c)
 
 
+STENCIL_REACH = 1.5 * np.sqrt(3.0)
+"""Cells: the farthest a point's stencil node lies from it (1.5 cells in each axis)."""
+NEAR_POINT = STENCIL_REACH + 1.0
+"""Cells: a point farther than this from every body cannot see a node through one, nor
+contribute to the outward normal of a node less than a cell in front of a surface (the field
+contact's front is at most one cell): it skips the field contact's tests."""
+
 # ---------------------------------------------------------------------------- box geometry
 @njit(cache=True, inline="always")
 def _to_body(px, py, pz, k, pos, rot):
@@ -171,7 +178,12 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
     best = _nearest_intruder(px, py, pz, pos, reach)
     if best < 0:
         return 0, -1, 0.0, 0.0, 0.0
+    sd, nxo, nyo, nzo = _box_sdf(px, py, pz, best, pos, rot, half)
+    if sd > NEAR_POINT * dx:  # no stencil node or front node of this point is near the body
+        return 0, -1, 0.0, 0.0, 0.0
     mask = 0
+    if sd > STENCIL_REACH * dx:  # no segment to a stencil node can meet the body
+        return mask, best, nxo, nyo, nzo
     for i in range(3):
         xn = origin[0] + (ix + i) * dx
         for j in range(3):
@@ -180,7 +192,6 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
                 zn = origin[2] + (iz + k) * dx
                 if _segment_hits_box(px, py, pz, xn, yn, zn, best, pos, rot, half):
                     mask |= 1 << (9 * i + 3 * j + k)
-    _, nxo, nyo, nzo = _box_sdf(px, py, pz, best, pos, rot, half)
     return mask, best, nxo, nyo, nzo
 
 
@@ -264,14 +275,13 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
                                 b1[gi, gj, gk, F1_FRONT] += wm * pnx
                                 b1[gi, gj, gk, F1_FRONT + 1] += wm * pny
                                 b1[gi, gj, gk, F1_FRONT + 2] += wm * pnz
-                            c = bb[gi, gj, gk]
-                            c[0] += wm
-                            c[1] += px_
-                            c[2] += py_
-                            c[3] += pz_
-                            c[4] += fx_
-                            c[5] += fy_
-                            c[6] += fz_
+                            bb[gi, gj, gk, 0] += wm
+                            bb[gi, gj, gk, 1] += px_
+                            bb[gi, gj, gk, 2] += py_
+                            bb[gi, gj, gk, 3] += pz_
+                            bb[gi, gj, gk, 4] += fx_
+                            bb[gi, gj, gk, 5] += fy_
+                            bb[gi, gj, gk, 6] += fz_
     for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
@@ -495,17 +505,15 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
         n_out = 0
         n_nan = 0
         n_held = 0
-        vp = np.empty(3)
-        vs = np.empty(3)
-        cp = np.empty((3, 3))
         for p in range(start, end):
             ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
             iy, fy, wy0, wy1, wy2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
             iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 2] - origin[2]) * inv_dx)
             mask = side_mask[p]
-            vp[:] = 0.0
-            vs[:] = 0.0
-            cp[:, :] = 0.0
+            # scalar accumulators (velocity, transferred velocity, C) stay in registers
+            vx = vy = vz = 0.0
+            sx = sy = sz = 0.0
+            c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0
             for i in range(3):
                 wx = _pick(i, wx0, wx1, wx2)
                 dpx = (i - fx) * dx
@@ -515,30 +523,58 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
                     for k in range(3):
                         w = wxy * _pick(k, wz0, wz1, wz2)
                         dpz = (k - fz) * dx
-                        through = mask & (1 << (9 * i + 3 * j + k))
-                        for a in range(3):
-                            if through:
-                                g = grid1[ix + i, iy + j, iz + k, F1_MOM + a]
-                                gs = grid1[ix + i, iy + j, iz + k, F1_MOM_STAR + a]
-                            else:
-                                g = grid[ix + i, iy + j, iz + k, 1 + a]
-                                gs = grid_v_star[ix + i, iy + j, iz + k, a]
-                            vp[a] += w * g
-                            vs[a] += w * gs
-                            wg = w * g
-                            cp[a, 0] += wg * dpx
-                            cp[a, 1] += wg * dpy
-                            cp[a, 2] += wg * dpz
-            for a in range(3):
-                v[p, a] = vp[a] + flip * (v[p, a] - vs[a])
-                for c in range(3):
-                    C[p, a, c] = cp[a, c] * dinv
-            if mask != 0 and _move_hits_intruder(x[p, 0], x[p, 1], x[p, 2], dt * vp[0],
-                                                 dt * vp[1], dt * vp[2], pos, rot, half, reach):
+                        gi, gj, gk = ix + i, iy + j, iz + k
+                        if mask & (1 << (9 * i + 3 * j + k)):
+                            gx = grid1[gi, gj, gk, F1_MOM]
+                            gy = grid1[gi, gj, gk, F1_MOM + 1]
+                            gz = grid1[gi, gj, gk, F1_MOM + 2]
+                            hx = grid1[gi, gj, gk, F1_MOM_STAR]
+                            hy = grid1[gi, gj, gk, F1_MOM_STAR + 1]
+                            hz = grid1[gi, gj, gk, F1_MOM_STAR + 2]
+                        else:
+                            gx = grid[gi, gj, gk, 1]
+                            gy = grid[gi, gj, gk, 2]
+                            gz = grid[gi, gj, gk, 3]
+                            hx = grid_v_star[gi, gj, gk, 0]
+                            hy = grid_v_star[gi, gj, gk, 1]
+                            hz = grid_v_star[gi, gj, gk, 2]
+                        vx += w * gx
+                        vy += w * gy
+                        vz += w * gz
+                        sx += w * hx
+                        sy += w * hy
+                        sz += w * hz
+                        wgx = w * gx
+                        wgy = w * gy
+                        wgz = w * gz
+                        c00 += wgx * dpx
+                        c01 += wgx * dpy
+                        c02 += wgx * dpz
+                        c10 += wgy * dpx
+                        c11 += wgy * dpy
+                        c12 += wgy * dpz
+                        c20 += wgz * dpx
+                        c21 += wgz * dpy
+                        c22 += wgz * dpz
+            v[p, 0] = vx + flip * (v[p, 0] - sx)
+            v[p, 1] = vy + flip * (v[p, 1] - sy)
+            v[p, 2] = vz + flip * (v[p, 2] - sz)
+            C[p, 0, 0] = c00 * dinv
+            C[p, 0, 1] = c01 * dinv
+            C[p, 0, 2] = c02 * dinv
+            C[p, 1, 0] = c10 * dinv
+            C[p, 1, 1] = c11 * dinv
+            C[p, 1, 2] = c12 * dinv
+            C[p, 2, 0] = c20 * dinv
+            C[p, 2, 1] = c21 * dinv
+            C[p, 2, 2] = c22 * dinv
+            if mask != 0 and _move_hits_intruder(x[p, 0], x[p, 1], x[p, 2], dt * vx, dt * vy,
+                                                 dt * vz, pos, rot, half, reach):
                 n_held += 1
             else:
-                for a in range(3):
-                    x[p, a] += dt * vp[a]
+                x[p, 0] += dt * vx
+                x[p, 1] += dt * vy
+                x[p, 2] += dt * vz
             dlogJ[p] = _log_near_one(_det_step(C[p], dt))
             s2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
             if s2 != s2:
