@@ -1,12 +1,14 @@
-"""Throughput of the plane-strain MPM step (material-point updates per second).
+"""Throughput of the plane-strain and 3D MPM steps (material-point updates per second).
 
 A buried rough plate pushed down through a settled glass-bead bed: every step runs the full
 P2G, grid update with intruder coupling and walls, G2P and the constitutive update. Timed with
 the default field contact (a zero-thickness plate, and the 3-cell plate) and, in the same run
-for the ratio, the node contact of sessions 1-3 (3-cell plate). Prints a table, then one JSON
-object per figure as the last lines.
+for the ratio, the node contact of sessions 1-3 (3-cell plate); then the 3D solver with a
+zero-thickness square plate (field contact). Prints a table, then one JSON object per figure as
+the last lines.
 
-Run:  python benchmarks/bench_mpm.py [--points-per-side N] [--steps S] [--rfp]
+Run:  python benchmarks/bench_mpm.py [--dx DX] [--steps S] [--dx3d DX] [--steps3d S] [--rfp]
+      [--only3d]
 """
 
 import argparse
@@ -41,15 +43,39 @@ def throughput(threads, dx=0.0025, steps=300, contact="field, zero-thickness pla
     return len(sim.x) * steps / wall, len(sim.x)
 
 
+def throughput_3d(threads, dx=0.01, steps=100):
+    """Point updates/s of the 3D step: a 5 cm square plate pushed down at 0.2 m/s through a
+    20 x 20 x 15 cm bed (48 000 points at the default dx of 1 cm)."""
+    from solvers.plasticity.shapes3d import Plate3D
+    from solvers.plasticity.simulation3d import Bed3D, Intruder3D, Simulation3D
+    numba.set_num_threads(threads)
+    bed = Bed3D(width=0.2, breadth=0.2, height=0.15, dx=dx)
+    plate = Intruder3D(Plate3D(0.05, 0.05), position=(0.1, 0.1, 0.09), velocity=(0.0, 0.0, -0.2),
+                       ramp_time=1e-3)
+    sim = Simulation3D(bed, GLASS_BEADS, [plate], threads=threads)
+    sim.settle(duration=10 * sim.dt)  # compiles, then the plate moves
+    sim.start_motion()
+    for _ in range(10):
+        sim.step()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.step()
+    wall = time.perf_counter() - t0
+    return len(sim.x) * steps / wall, len(sim.x)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dx", type=float, default=0.0025)
     ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--dx3d", type=float, default=0.01)
+    ap.add_argument("--steps3d", type=int, default=100)
+    ap.add_argument("--only3d", action="store_true", help="time the 3D step alone")
     ap.add_argument("--rfp", action="store_true", help="also time one production rfp case")
     a = ap.parse_args(argv)
     report = Report()
     nmax = numba.config.NUMBA_NUM_THREADS
-    for contact in CONTACTS:
+    for contact in ([] if a.only3d else CONTACTS):
         base = None
         for th in sorted({1, nmax}):
             rate, n = throughput(th, a.dx, a.steps, contact)
@@ -57,6 +83,13 @@ def main(argv=None):
             print(f"{contact}: {n} points, {th} thread(s): {rate / 1e6:.2f} M point updates/s, "
                   f"speed-up {rate / base:.2f} over one thread")
             report.add(f"mpm point updates ({contact})", rate, "1/s", th)
+    base = None
+    for th in sorted({1, nmax}):
+        rate, n = throughput_3d(th, a.dx3d, a.steps3d)
+        base = rate if base is None else base
+        print(f"3D, square zero-thickness plate: {n} points, {th} thread(s): {rate / 1e6:.2f} M point "
+              f"updates/s, speed-up {rate / base:.2f} over one thread")
+        report.add("mpm3d point updates (field, zero-thickness square plate)", rate, "1/s", th)
     if a.rfp:
         from solvers.plasticity import rfp
         numba.set_num_threads(nmax)

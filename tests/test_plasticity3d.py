@@ -271,3 +271,24 @@ def test_rankine_passive_3d_slab():
     r2, d2 = rankine_case("passive", cells=8, threads=1)
     assert abs(r3 - 1) < 0.03, r3
     assert abs(r3 / r2 - 1) < 0.002, (r3, r2)
+
+
+def test_plate_spanning_a_slab_gives_the_2d_alpha():
+    """The plane-strain limit: a zero-thickness plate spanning a slab between smooth side walls,
+    at 30 deg attack moving at 45 deg down, against the 2D solver's rfp at the same resolution
+    (4 cells per length, one point per cell per direction, to keep it seconds). Its second field
+    meets no wall but the side walls, where the y velocity it loses is zero by symmetry, so the
+    two solvers agree to round-off. Measured: 3D / 2D - 1 = -1.1e-13 (alpha_x) and 1.4e-13
+    (alpha_z) here; at 2 points per cell, (0, 90), (30, 0) and (90, 0) deg agree in all six
+    printed digits (the issue asked 5 %)."""
+    from solvers.plasticity import rfp
+    from solvers.plasticity.case3d import rfp3d
+    kw = dict(length=0.0381, depth=0.0762, cells_per_length=4, travel=0.3, threads=1,
+              n_batches=8, ppc=1)
+    beta, gamma = np.radians(30), np.radians(45)
+    r2 = rfp(beta, gamma, GLASS_BEADS, **kw)
+    r3 = rfp3d(beta, gamma, GLASS_BEADS, **kw)
+    assert r3.alpha_z > 5e4 and r3.alpha_x > 2e4  # a real force, both components
+    assert abs(r3.alpha_x / r2.alpha_x - 1) < 1e-6, (r3.alpha_x, r2.alpha_x)
+    assert abs(r3.alpha_z / r2.alpha_z - 1) < 1e-6, (r3.alpha_z, r2.alpha_z)
+    print(f"3D / 2D - 1: alpha_x {r3.alpha_x / r2.alpha_x - 1:.2e}, alpha_z {r3.alpha_z / r2.alpha_z - 1:.2e}")

@@ -92,6 +92,56 @@ def plate_geometry(beta, gamma):
     return tangent, lead, direction, r_sign
 
 
+def plate_bed_layout(tangent, direction, length, depth, thickness, D, dx):
+    """The bed around a buried plate (shared with the 3D case, :mod:`.case3d`).
+
+    Room for the failure zones (a passive wedge reaches the surface about 1.5 (depth + hz)
+    ahead of a pushed wall) and for the travel ``D`` along ``direction`` (2,) (x, z).
+
+    Returns (width, height, x0, z0, headroom, margin): the bed (whole cells of ``dx``), the
+    plate centre at the start and the horizontal room left on each side of the plate.
+    """
+    hx = 0.5 * length * abs(tangent[0]) + thickness
+    hz = 0.5 * length * abs(tangent[1]) + thickness
+    if depth <= hz:
+        raise InputError(f"plate at depth {depth} m reaches the surface (half height {hz:.3g} m)")
+    if direction[1] > 0 and depth - D * direction[1] <= hz + 2 * dx:
+        raise InputError(f"plate moving up by {D * direction[1]:.3g} m would leave the bed (depth {depth} m)")
+    margin = max(2.0 * length, 1.6 * (depth + hz))
+    below = 2.0 * length + 0.5 * depth
+    down = max(0.0, -D * direction[1])
+    height = depth + hz + down + below
+    xs_travel = D * direction[0]
+    width = 2 * margin + 2 * hx + abs(xs_travel)
+    width, height = int(np.ceil(width / dx)) * dx, int(np.ceil(height / dx)) * dx
+    x0 = margin + hx + max(0.0, -xs_travel)
+    z0 = height - depth
+    headroom = min(0.5, max(0.2, 0.5 * length / height + 0.1))
+    return width, height, x0, z0, headroom, margin
+
+
+def alpha_from_history(sim, start, height, area, D, window_start, n_batches, r_sign=1.0):
+    """alpha of a plate run: the force (less its static part) over ``area`` (L per metre in
+    2D, L W in 3D) times the depth of the plate's centre at each sample, and its steady mean.
+
+    ``start`` = (x0, z0), the plate centre at the start; the plate's motion is in the x-z
+    plane (the last axis is z in 2D and in 3D).
+
+    Returns (alpha_x, alpha_z, stderr_x, stderr_z, moved, ax, az, sel): the means and their
+    batch-means standard errors over the window ``moved >= window_start D``, and the samples.
+    """
+    t, f, pos = sim.force_history()
+    moved = np.hypot(pos[:, 0, 0] - start[0], pos[:, 0, -1] - start[1])
+    d = height - pos[:, 0, -1]
+    ax = -r_sign * f[:, 0, 0] / (area * d)
+    az = f[:, 0, -1] / (area * d)
+    sel = moved >= window_start * D
+    if sel.sum() < 2 * n_batches:
+        raise InputError(f"only {sel.sum()} force samples in the steady window; raise travel")
+    (mx, mz), (sx, sz) = batch_means(np.column_stack([ax[sel], az[sel]]), n_batches)
+    return mx, mz, sx, sz, moved, ax, az, sel
+
+
 def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cells_per_length=None,
         speed=None, travel=None, preset="production", contact="rough", mu_w=0.0, ppc=2,
         gravity=9.81, window_start=0.4, n_batches=10, threads=None, rounded=False,
@@ -207,26 +257,9 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
                          f"the grid cannot keep its two faces apart; raise thickness or cells_per_length")
     tangent, lead, direction, r_sign = plate_geometry(beta, gamma)
     D = travel * length
-    hx = 0.5 * length * abs(tangent[0]) + thickness
-    hz = 0.5 * length * abs(tangent[1]) + thickness
-    if depth <= hz:
-        raise InputError(f"plate at depth {depth} m reaches the surface (half height {hz:.3g} m)")
-    if direction[1] > 0 and depth - D * direction[1] <= hz + 2 * dx:
-        raise InputError(f"plate moving up by {D * direction[1]:.3g} m would leave the bed (depth {depth} m)")
-    # bed: room for the failure zones (a passive wedge reaches the surface about
-    # 1.5 (depth + hz) ahead of a pushed wall) and for the travel
-    margin = max(2.0 * length, 1.6 * (depth + hz))
-    below = 2.0 * length + 0.5 * depth
-    down = max(0.0, -D * direction[1])
-    height = depth + hz + down + below
-    xs_travel = D * direction[0]
-    width = 2 * margin + 2 * hx + abs(xs_travel)
-    ncx = int(np.ceil(width / dx))
-    ncz = int(np.ceil(height / dx))
-    width, height = ncx * dx, ncz * dx
-    x0 = margin + hx + max(0.0, -xs_travel)
-    z0 = height - depth
-    bed = Bed(width=width, height=height, dx=dx, ppc=ppc, headroom=min(0.5, max(0.2, 0.5 * length / height + 0.1)))
+    width, height, x0, z0, headroom, _ = plate_bed_layout(tangent, direction, length, depth,
+                                                          thickness, D, dx)
+    bed = Bed(width=width, height=height, dx=dx, ppc=ppc, headroom=headroom)
     plate = Plate(length, thickness, angle=float(np.arctan2(tangent[1], tangent[0])),
                   rounded=rounded, part="plate")
     intruder = Intruder(plate, position=(x0, z0), velocity=tuple(speed * direction),
@@ -241,15 +274,8 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
     duration = D / speed + 0.5 * intruder.ramp_time
     sim.run(duration, record_every=10)
     wall = time.perf_counter() - t0
-    t, f, pos = sim.force_history()
-    moved = np.hypot(pos[:, 0, 0] - x0, pos[:, 0, 1] - z0)
-    d = height - pos[:, 0, 1]
-    ax = -r_sign * f[:, 0, 0] / (length * d)
-    az = f[:, 0, 1] / (length * d)
-    sel = moved >= window_start * D
-    if sel.sum() < 2 * n_batches:
-        raise InputError(f"only {sel.sum()} force samples in the steady window; raise travel")
-    (mx, mz), (sx, sz) = batch_means(np.column_stack([ax[sel], az[sel]]), n_batches)
+    mx, mz, sx, sz, moved, ax, az, sel = alpha_from_history(sim, (x0, z0), height, length, D,
+                                                            window_start, n_batches, r_sign)
     m = sim.material
     meta = dict(length=length, depth=depth, thickness=thickness, cells_per_length=cells_per_length,
                 dx=dx, dt=sim.dt, speed=speed, travel=D, ramp_time=intruder.ramp_time,
