@@ -292,3 +292,30 @@ def test_plate_spanning_a_slab_gives_the_2d_alpha():
     assert abs(r3.alpha_x / r2.alpha_x - 1) < 1e-6, (r3.alpha_x, r2.alpha_x)
     assert abs(r3.alpha_z / r2.alpha_z - 1) < 1e-6, (r3.alpha_z, r2.alpha_z)
     print(f"3D / 2D - 1: alpha_x {r3.alpha_x / r2.alpha_x - 1:.2e}, alpha_z {r3.alpha_z / r2.alpha_z - 1:.2e}")
+
+
+def _rest_force_of_square_plate(offset):
+    L = 0.04
+    dx = L / 4
+    bed = Bed3D(width=12 * dx, breadth=12 * dx, height=10 * dx, dx=dx)
+    depth = (5 + offset) * dx
+    plate = Intruder3D(Plate3D(L, L), position=(6 * dx, 6 * dx, bed.height - depth))
+    sim = Simulation3D(bed, GLASS_BEADS, [plate], threads=1)
+    sim.settle()
+    assert np.all(sim.static_force() == 0.0)
+    return sim.rest_force[0], GLASS_BEADS.rho_c * 9.81 * depth * L * L
+
+
+def test_square_plate_at_rest_carries_little_net_force():
+    """The 3D counterpart of the 2D at-rest test (test_plasticity_contact.py): a zero-thickness
+    square plate (4 cells a side) in a geostatic bed. On a node plane the two faces' overburden
+    cancels to -1.1 % (here; -1.0 % on a 16 x 16 x 12 cell bed, where 2D at the same 4 cells
+    per length reads -1.2 %); off a node plane the side with a node within the contact front
+    is held a layer further out, as in 2D: -23 % of the overburden at 0.37 cells here (16 x 16 x
+    12 bed: -22 % / +17 % at 0.37 / 0.63 cells; 2D: -19 % / +9.4 %)."""
+    on_plane, overburden = _rest_force_of_square_plate(0.0)
+    assert np.abs(on_plane).max() < 0.02 * overburden, on_plane / overburden
+    off, overburden = _rest_force_of_square_plate(0.37)
+    assert np.abs(off[:2]).max() < 1e-9 * overburden  # no sideways force: the bed is symmetric
+    assert -0.3 * overburden < off[2] < 0.0, off / overburden
+    print("rest / overburden:", on_plane[2] / overburden, off[2] / overburden)

@@ -1,4 +1,4 @@
-"""Frictional-plasticity MPM solver (plane strain) for granular resistive force plots.
+"""Frictional-plasticity MPM solver (plane strain, and 3D) for granular resistive force plots.
 
 The material is the seed paper's (constant friction ``mu_c``, critical density ``rho_c``,
 hypoelastic Jaumann trial stress, radial return at constant pressure, opening rule); the scheme is
@@ -11,6 +11,9 @@ Material, GLASS_BEADS            material
 Bed, Intruder, Simulation        scenario
 Circle, Polygon, Plate, Union    intruder shapes (signed distance)
 rfp, RFPResult                   one resistive-force-plot case
+Bed3D, Intruder3D, Simulation3D  the 3D solver (simulation3d.py; box and plate intruders)
+Box, Plate3D, rotation_xz        3D intruder shapes (shapes3d.py)
+rfp3d                            one 3D case: a rectangular plate, or one spanning a slab
 batch_means                      steady-state mean and standard error
 InputError, SimulationError      exceptions
 RegimeWarning                    a case outside the checked regime, or a long one (regime.py)
@@ -21,17 +24,23 @@ from .errors import InputError, RegimeWarning, SimulationError
 from .material import GLASS_BEADS, Material
 from .shapes import Circle, Plate, Polygon, Segment, Union
 from .simulation import Bed, Intruder, Simulation, Snapshot
+from .shapes3d import Box, Plate3D, rotation_xz
+from .simulation3d import Bed3D, Intruder3D, Simulation3D
 from .stats import batch_means
 
 __all__ = ["Material", "GLASS_BEADS", "Bed", "Intruder", "Simulation", "Snapshot", "Circle",
            "Polygon", "Plate", "Segment", "Union", "rfp", "RFPResult", "batch_means", "InputError",
-           "SimulationError", "RegimeWarning", "plot_flow", "plot_density"]
+           "SimulationError", "RegimeWarning", "plot_flow", "plot_density", "Bed3D", "Intruder3D",
+           "Simulation3D", "Box", "Plate3D", "rotation_xz", "rfp3d"]
 
 
 def __getattr__(name):
     if name in ("rfp", "RFPResult"):
         from . import case
         return getattr(case, name)
+    if name == "rfp3d":
+        from .case3d import rfp3d
+        return rfp3d
     if name in ("plot_flow", "plot_density", "plot_snapshot"):
         from . import plot as _plot
         return getattr(_plot, name)
