@@ -213,9 +213,9 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
     nx, ny, nz = grid.shape[0], grid.shape[1], grid.shape[2]
     i0, i1, j0, j1, k0, k1 = box
     for b in prange(n_blocks):
-        bb = buf[b]
+        bb = buf[b].reshape((nx * ny * nz, 7))  # flat node index (i ny + j) nz + k
         b1 = buf1[b]
-        bb[:, :, :, :] = 0.0
+        bb[:, :] = 0.0
         b1[i0:i1, j0:j1, k0:k1, :] = 0.0
         start, end = _block_bounds(n, n_blocks, b)
         for p in range(start, end):
@@ -240,22 +240,29 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
             a00, a01, a02 = m * C[p, 0, 0], m * C[p, 0, 1], m * C[p, 0, 2]
             a10, a11, a12 = m * C[p, 1, 0], m * C[p, 1, 1], m * C[p, 1, 2]
             a20, a21, a22 = m * C[p, 2, 0], m * C[p, 2, 1], m * C[p, 2, 2]
+            # APIC momentum m (v + C r) and force (stress . r), r = x_node - x_p, summed axis by
+            # axis so the loop over the last axis does the least
             for i in range(3):
                 wx = _pick(i, wx0, wx1, wx2)
                 dpx = (i - fx) * dx
+                pxi, pyi, pzi = mvx + a00 * dpx, mvy + a10 * dpx, mvz + a20 * dpx
+                fxi, fyi, fzi = sxx * dpx, sxy * dpx, sxz * dpx
                 for j in range(3):
                     wxy = wx * _pick(j, wy0, wy1, wy2)
                     dpy = (j - fy) * dx
+                    pxj, pyj, pzj = pxi + a01 * dpy, pyi + a11 * dpy, pzi + a21 * dpy
+                    fxj, fyj, fzj = fxi + sxy * dpy, fyi + syy * dpy, fzi + syz * dpy
+                    row = ((ix + i) * ny + iy + j) * nz + iz
                     for k in range(3):
                         w = wxy * _pick(k, wz0, wz1, wz2)
                         dpz = (k - fz) * dx
                         wm = w * m
-                        px_ = w * (mvx + a00 * dpx + a02 * dpz + a01 * dpy)
-                        py_ = w * (mvy + a10 * dpx + a12 * dpz + a11 * dpy)
-                        pz_ = w * (mvz + a20 * dpx + a22 * dpz + a21 * dpy)
-                        fx_ = w * (sxx * dpx + sxy * dpy + sxz * dpz)
-                        fy_ = w * (sxy * dpx + syy * dpy + syz * dpz)
-                        fz_ = w * (sxz * dpx + syz * dpy + szz * dpz)
+                        px_ = w * (pxj + a02 * dpz)
+                        py_ = w * (pyj + a12 * dpz)
+                        pz_ = w * (pzj + a22 * dpz)
+                        fx_ = w * (fxj + sxz * dpz)
+                        fy_ = w * (fyj + syz * dpz)
+                        fz_ = w * (fzj + szz * dpz)
                         gi, gj, gk = ix + i, iy + j, iz + k
                         if mask & (1 << (9 * i + 3 * j + k)):
                             c = b1[gi, gj, gk]
@@ -275,13 +282,14 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
                                 b1[gi, gj, gk, F1_FRONT] += wm * pnx
                                 b1[gi, gj, gk, F1_FRONT + 1] += wm * pny
                                 b1[gi, gj, gk, F1_FRONT + 2] += wm * pnz
-                            bb[gi, gj, gk, 0] += wm
-                            bb[gi, gj, gk, 1] += px_
-                            bb[gi, gj, gk, 2] += py_
-                            bb[gi, gj, gk, 3] += pz_
-                            bb[gi, gj, gk, 4] += fx_
-                            bb[gi, gj, gk, 5] += fy_
-                            bb[gi, gj, gk, 6] += fz_
+                            q = row + k
+                            bb[q, 0] += wm
+                            bb[q, 1] += px_
+                            bb[q, 2] += py_
+                            bb[q, 3] += pz_
+                            bb[q, 4] += fx_
+                            bb[q, 5] += fy_
+                            bb[q, 6] += fz_
     for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
@@ -499,6 +507,10 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
     inv_dx = 1.0 / dx
     dinv = 4.0 * inv_dx * inv_dx
     pos, rot, half = bodies
+    ny, nz = grid.shape[1], grid.shape[2]
+    n_nodes = grid.shape[0] * ny * nz
+    gv = grid.reshape((n_nodes, 4))  # flat node index (i ny + j) nz + k
+    gs = grid_v_star.reshape((n_nodes, 3))
     for b in prange(n_blocks):
         start, end = _block_bounds(n, n_blocks, b)
         vmax2 = 0.0
@@ -520,11 +532,12 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
                 for j in range(3):
                     wxy = wx * _pick(j, wy0, wy1, wy2)
                     dpy = (j - fy) * dx
+                    row = ((ix + i) * ny + iy + j) * nz + iz
                     for k in range(3):
                         w = wxy * _pick(k, wz0, wz1, wz2)
                         dpz = (k - fz) * dx
-                        gi, gj, gk = ix + i, iy + j, iz + k
                         if mask & (1 << (9 * i + 3 * j + k)):
+                            gi, gj, gk = ix + i, iy + j, iz + k
                             gx = grid1[gi, gj, gk, F1_MOM]
                             gy = grid1[gi, gj, gk, F1_MOM + 1]
                             gz = grid1[gi, gj, gk, F1_MOM + 2]
@@ -532,12 +545,13 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
                             hy = grid1[gi, gj, gk, F1_MOM_STAR + 1]
                             hz = grid1[gi, gj, gk, F1_MOM_STAR + 2]
                         else:
-                            gx = grid[gi, gj, gk, 1]
-                            gy = grid[gi, gj, gk, 2]
-                            gz = grid[gi, gj, gk, 3]
-                            hx = grid_v_star[gi, gj, gk, 0]
-                            hy = grid_v_star[gi, gj, gk, 1]
-                            hz = grid_v_star[gi, gj, gk, 2]
+                            q = row + k
+                            gx = gv[q, 1]
+                            gy = gv[q, 2]
+                            gz = gv[q, 3]
+                            hx = gs[q, 0]
+                            hy = gs[q, 1]
+                            hz = gs[q, 2]
                         vx += w * gx
                         vy += w * gy
                         vz += w * gz
