@@ -319,3 +319,27 @@ def test_square_plate_at_rest_carries_little_net_force():
     assert np.abs(off[:2]).max() < 1e-9 * overburden  # no sideways force: the bed is symmetric
     assert -0.3 * overburden < off[2] < 0.0, off / overburden
     print("rest / overburden:", on_plane[2] / overburden, off[2] / overburden)
+
+
+def test_stale_kernel_caches_are_flushed(tmp_path):
+    """numba does not see a change in another file: the 3D kernels' caches are emptied when
+    kernels.py (whose helpers they inline) is newer than them. Checked on a throw-away cached
+    kernel and a dependency file made newer than its cache index."""
+    import os
+    import numba
+
+    @numba.njit(cache=True)
+    def _probe(a):
+        return a + 1
+
+    _probe(1)
+    index = _probe._cache._cache_file._index_path
+    assert os.path.exists(index) and _probe._cache._cache_file._load_index()
+    dependency = tmp_path / "helpers.py"
+    dependency.write_text("# newer than the cache\n")
+    os.utime(dependency, (os.path.getmtime(index) + 10,) * 2)
+    assert K3._flush_stale_caches([_probe], str(dependency)) == 1
+    assert _probe._cache._cache_file._load_index() == {}
+    os.utime(dependency, (os.path.getmtime(index) - 10,) * 2)
+    assert K3._flush_stale_caches([_probe], str(dependency)) == 0
+    assert len(K3._own_dispatchers()) >= 10  # the guard sees the module's kernels

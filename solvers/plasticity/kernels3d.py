@@ -658,3 +658,42 @@ def _points_sdf(x, k, pos, rot, half, out):
     for p in range(x.shape[0]):
         d, _, _, _ = _box_sdf(x[p, 0], x[p, 1], x[p, 2], k, pos, rot, half)
         out[p] = d
+
+
+# ---------------------------------------------------------------------------- numba's cache
+def _flush_stale_caches(dispatchers, dependency):
+    """Empty the on-disk cache of each of ``dispatchers`` older than the file ``dependency``.
+
+    numba keys a cached kernel by its own source file alone (its documented limit: a change in
+    a function defined in another file goes unseen), and these kernels inline helpers of
+    ``kernels.py`` (:func:`.kernels._stress_update` ...): after an edit there, they would load
+    code compiled from the old helpers. This reads numba's cache index through private
+    attributes; if they change, it does nothing (then clear ``__pycache__`` by hand).
+    Returns the number of caches emptied.
+    """
+    import os
+
+    flushed = 0
+    try:
+        changed = os.path.getmtime(dependency)
+        for d in dispatchers:
+            cache = getattr(d, "_cache", None)
+            index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+            if index and os.path.exists(index) and os.path.getmtime(index) < changed:
+                cache.flush()
+                flushed += 1
+    except (OSError, AttributeError):
+        pass
+    return flushed
+
+
+def _own_dispatchers():
+    return [f for f in globals().values() if hasattr(f, "py_func") and hasattr(f, "_cache")]
+
+
+def _check_caches():
+    from . import kernels
+    return _flush_stale_caches(_own_dispatchers(), kernels.__file__)
+
+
+_check_caches()
