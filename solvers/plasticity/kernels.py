@@ -18,6 +18,11 @@ Layout of the state arrays (n material points, grid of nx by nz nodes, node (i, 
 Kernels that loop over material points split them into ``n_blocks`` contiguous blocks and run the
 blocks under ``prange``; P2G scatters into one grid buffer per block and reduces afterwards, so no
 two threads ever write the same memory (no atomics, deterministic sums for a given block count).
+
+The 3D kernels (:mod:`.kernels3d`) use this module's helpers: the constitutive update
+(:func:`_stress_update`), the contact velocity (:func:`_contact_velocity3`), the B-spline weights,
+the blocks and the log/exp series. numba does not see a change here from there; kernels3d empties
+its caches when this file is newer than them.
 """
 
 import numpy as np
