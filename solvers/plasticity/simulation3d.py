@@ -35,9 +35,11 @@ from .errors import InputError
 from .kernels import CONTACT_COULOMB, CONTACT_ROUGH
 from .simulation import CONTACT_FRONT, FLIP, Simulation
 
-FIELD_REACH_3D = 3.0
+FIELD_REACH_3D = K3.NEAR_POINT
 """Cells beyond an intruder's bounding radius within which a point's stencil (1.5 cells in each
-axis, so at most 2.6 cells away) can reach a node through the body."""
+axis, so at most 2.6 cells away) can reach a node through the body, or a node within the contact
+front (at most a cell) in front of it: 3.6. The kernels then test the point's distance to the
+body itself (:data:`.kernels3d.NEAR_POINT`)."""
 
 
 @dataclass
