@@ -343,3 +343,27 @@ def test_stale_kernel_caches_are_flushed(tmp_path):
     os.utime(dependency, (os.path.getmtime(index) - 10,) * 2)
     assert K3._flush_stale_caches([_probe], str(dependency)) == 0
     assert len(K3._own_dispatchers()) >= 10  # the guard sees the module's kernels
+
+
+def test_plate_turned_out_of_plane_mirrors_in_y():
+    """psi and -psi are mirror images in y (the bed, the points and the grid are symmetric about
+    its mid-plane): the force of a plate at beta = 30 deg turned by +-30 deg about the vertical,
+    dragged along x, is (F_x, F_y, F_z) and (F_x, -F_y, F_z) to round-off at every step, with a
+    real sideways part. rfp3d at 4 cells, ppc 1, (30, 0, +-30) deg: alpha_y = +-14521 N/m^3,
+    alpha_x and alpha_z equal in all 8 printed digits."""
+    from solvers.plasticity.shapes3d import rotation_z
+    dx = 0.01
+    forces = []
+    for psi in (np.radians(30), -np.radians(30)):
+        bed = Bed3D(width=12 * dx, breadth=12 * dx, height=10 * dx, dx=dx)
+        plate = Intruder3D(Plate3D(4 * dx, 4 * dx), position=(6 * dx, 6 * dx, 5.3 * dx),
+                           rotation=rotation_z(psi) @ rotation_xz(np.radians(30)),
+                           velocity=(0.2, 0.0, 0.0), ramp_time=0.005)
+        sim = Simulation3D(bed, GLASS_BEADS, [plate], threads=1)
+        sim.settle(duration=100 * sim.dt)
+        sim.run(250 * sim.dt, record_every=1)
+        forces.append(sim.force_history()[1][:, 0])
+    plus, minus = forces
+    scale = np.abs(plus).max()
+    np.testing.assert_allclose(minus * [1, -1, 1], plus, rtol=0, atol=1e-9 * scale)
+    assert np.abs(plus[-50:, 1]).mean() > 0.02 * scale  # a real sideways force

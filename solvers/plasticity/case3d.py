@@ -1,16 +1,22 @@
-"""One 3D resistive-force-plot case: a rectangular plate at attack angle beta moving at intrusion
-angle gamma in the x-z plane (psi = 0), by the 3D solver.
+"""One 3D resistive-force-plot case: a rectangular plate at attack angle beta and out-of-plane
+angle psi moving at intrusion angle gamma, by the 3D solver.
 
-The frame and signs are :func:`~solvers.plasticity.rfp`'s (x = r_hat, z up, the plate's
-normal in the x-z plane; the plate's width along y):
+The frame and signs are :func:`~solvers.plasticity.rfp`'s: x = r_hat (the horizontal direction
+of motion), y = theta_hat = z_hat x r_hat, z up; the motion is in the x-z plane. The plate is
+turned by beta in the x-z plane (its normal (-sin beta, 0, cos beta)), then by psi about the
+vertical, so its normal's horizontal part makes the angle psi with r_hat (docs/conventions.md:
+psi = atan(n_theta / n_r)). With F the grains' force on the plate (N), L its length, W its width
+and d the depth of its centre:
 
     alpha_x = -F . r_hat / (L W d),   alpha_z = F . z_hat / (L W d)
 
-with F the grains' force on the plate (N), L its length, W its width and d the depth of its
-centre. ``width=None`` spans the bed between its smooth side walls y = 0, y = B (the plate
-reaches past both): that is plane strain by symmetry, the 2D solver's case, and W = B.
+and, in ``metadata``, ``alpha_y = -F . theta_hat / (L W d)`` (signed as alpha_x; zero at psi = 0
+by symmetry; how a 3D table will name it is for the table schema to decide). ``width=None``
+spans the bed between its smooth side walls y = 0, y = B (the plate reaches past both): plane
+strain by symmetry, the 2D solver's case, W = B (psi must be 0).
 
-Not in this version: psi != 0 (motion out of the plate's x-z plane), thick plates, presets.
+Not in this version: thick plates, the regime and cost checks of :func:`rfp`, speed
+extrapolation.
 """
 
 import time
@@ -20,7 +26,8 @@ import numpy as np
 from .errors import InputError
 from .material import GLASS_BEADS
 from .case import PRESETS, RFPResult, alpha_from_history, plate_bed_layout, plate_geometry
-from .shapes3d import Plate3D, rotation_xz
+from .stats import batch_means
+from .shapes3d import Plate3D, rotation_xz, rotation_z
 from .simulation import CONTACT_FRONT, FLIP
 from .simulation3d import Bed3D, Intruder3D, Simulation3D
 
@@ -29,7 +36,8 @@ SLAB_CELLS = 2
 result by symmetry; two is the cheapest the bed allows."""
 
 
-def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, cells_per_length=None,
+def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, psi=0.0,
+          cells_per_length=None,
           speed=None, travel=None, preset="production", contact="rough", mu_w=0.0, ppc=2,
           gravity=9.81, window_start=0.4, n_batches=10, threads=None, flip=FLIP, cfl=0.3,
           start="geostatic", contact_front=CONTACT_FRONT, elastic_strain=0.004,
@@ -47,6 +55,8 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, cells
     width : float or None
         Plate width W along y (m); None: the plate spans a slab bed ``slab_cells`` cells wide
         between smooth walls (plane strain).
+    psi : float
+        Out-of-plane angle (rad), in [-pi/2, pi/2]: the plate turned about the vertical.
     Others as :func:`~solvers.plasticity.rfp` (``preset`` sets cells_per_length, speed and
     travel).
 
@@ -65,6 +75,10 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, cells
         raise InputError(f"length, depth, speed, travel must be > 0; got {length}, {depth}, {speed}, {travel}")
     if width is not None and not width > 0:
         raise InputError(f"plate width must be > 0 or None (span the bed), got {width}")
+    if not -np.pi / 2 - 1e-12 <= psi <= np.pi / 2 + 1e-12:
+        raise InputError(f"psi must lie in [-pi/2, pi/2], got {psi}")
+    if width is None and psi != 0.0:
+        raise InputError("a plate spanning the bed (width=None) cannot turn out of plane: psi must be 0")
     dx = length / cells_per_length
     tangent, lead, direction, r_sign = plate_geometry(beta, gamma)
     D = travel * length
@@ -75,12 +89,14 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, cells
         plate_w = breadth + 3.0 * dx  # past both walls: the grains see a plate without ends in y
         area = length * breadth
     else:
-        breadth = int(np.ceil((width + 2.0 * margin) / dx)) * dx
+        # the plate turned by psi spans at most W |cos psi| + L |sin psi| across y
+        across = width * abs(np.cos(psi)) + length * abs(np.sin(psi))
+        breadth = int(np.ceil((across + 2.0 * margin) / dx)) * dx
         plate_w = width
         area = length * width
     bed = Bed3D(width=bed_w, breadth=breadth, height=height, dx=dx, ppc=ppc, headroom=headroom)
     plate = Intruder3D(Plate3D(length, plate_w), position=(x0, 0.5 * breadth, z0),
-                       rotation=rotation_xz(float(np.arctan2(tangent[1], tangent[0]))),
+                       rotation=rotation_z(psi) @ rotation_xz(np.arctan2(tangent[1], tangent[0])),
                        velocity=(speed * direction[0], 0.0, speed * direction[1]),
                        contact=contact, mu_w=mu_w, name="plate")
     t0 = time.perf_counter()
@@ -92,9 +108,12 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, cells
     wall = time.perf_counter() - t0
     mx, mz, sx, sz, moved, ax, az, sel = alpha_from_history(sim, (x0, z0), height, area, D,
                                                             window_start, n_batches, r_sign)
+    t, f, pos = sim.force_history()
+    ay = -f[:, 0, 1] / (area * (height - pos[:, 0, 2]))
+    (my,), (sy,) = batch_means(ay[sel][:, None], n_batches)
     m = sim.material
-    meta = dict(length=length, width=width, depth=depth, cells_per_length=cells_per_length, dx=dx,
-                dt=sim.dt, speed=speed, travel=D, ramp_time=plate.ramp_time, contact=contact,
+    meta = dict(alpha_y=float(my), stderr_y=float(sy), psi=float(psi), length=length, width=width,
+                depth=depth, cells_per_length=cells_per_length, dx=dx, dt=sim.dt, speed=speed, travel=D, ramp_time=plate.ramp_time, contact=contact,
                 mu_w=mu_w, ppc=ppc, bed=(bed_w, breadth, height), n_points=len(sim.x),
                 steps=sim.step_count, wall_time=wall, threads=sim.threads,
                 material=dict(mu_c=m.mu_c, rho_c=m.rho_c, E=m.E, nu=m.nu), gravity=gravity,

@@ -67,3 +67,10 @@ def rotation_xz(angle):
     frame of the 2D solver's ``Plate(..., angle)`` (its normal is body z)."""
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def rotation_z(angle):
+    """(3, 3) rotation by ``angle`` (rad) about the vertical z axis (counter-clockwise seen from
+    above): x -> (cos, sin, 0)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
