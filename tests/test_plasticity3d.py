@@ -60,17 +60,18 @@ def test_p2g_matches_naive():
     rng = np.random.default_rng(12)
     n = 200
     x = _points(rng, n)
+    x = x[np.argsort(x[:, 0])]  # sorted by x, as the driver sorts them: each block a slab
     v, C = rng.normal(0, 1, (n, 3)), rng.normal(0, 5, (n, 3, 3))
     mass, vol = rng.uniform(0.5, 2, n), rng.uniform(0.5, 2, n) * 1e-6
     stress = rng.normal(0, 1e3, (n, 6))
     dt = 1e-4
-    blocks = 3  # the per-block buffers and their reduction are part of the check
+    blocks = 3  # the per-block buffers, their slabs (NaN outside) and the reduction are checked
     grid = np.zeros(SHAPE + (4,))
     v_star = np.zeros(SHAPE + (3,))
     grid1 = np.zeros(SHAPE + (K3.F1_SIZE,))
     none = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)))
     K3._p2g(x, v, C, mass, vol, np.ones(n), stress, ORIGIN, DX, dt, blocks, grid, v_star,
-            np.zeros((blocks,) + SHAPE + (7,)), none, np.zeros(0), (0,) * 6,
+            np.full((blocks,) + SHAPE + (7,), np.nan), np.zeros((blocks, 2), np.int64), none, np.zeros(0), (0,) * 6,
             np.zeros(n, np.int64), grid1, np.zeros((blocks,) + SHAPE + (K3.F1_SIZE,)))
     ref_m, ref_p, ref_vs = naive.p2g_3d(x, v, C, mass, vol, stress, ORIGIN, DX, dt, SHAPE)
     np.testing.assert_allclose(grid[..., 0], ref_m, rtol=0, atol=1e-13 * mass.sum())

@@ -198,11 +198,14 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
 # ---------------------------------------------------------------------------- P2G
 @njit(cache=True, parallel=True, fastmath=True)
 def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_star, buf,
-         bodies, reach, box, side_mask, grid1, buf1):
+         rows, bodies, reach, box, side_mask, grid1, buf1):
     """Scatter mass, APIC momentum and internal force (dt * div sigma) to the grid.
 
     ``buf`` (n_blocks, nx, ny, nz, 7) is scratch (mass, momentum, impulse per block); ``grid``
-    and ``grid_v_star`` are overwritten. Material that sees a node through an intruder goes to
+    and ``grid_v_star`` are overwritten. Each block touches only the node layers
+    ``rows[b, 0] <= i < rows[b, 1]`` its points reach (``rows`` (n_blocks, 2) int64, set here):
+    the points are sorted by x at the start, so a block clears and the reduction reads a slab
+    of the grid, not all of it, once per block. Material that sees a node through an intruder goes to
     the node's second field ``grid1`` (only the node box ``box`` = (i0, i1, j0, j1, k0, k1) of
     it and of ``buf1`` (n_blocks, nx, ny, nz, 14) is touched) and sets the node's bit in
     ``side_mask``, as in the 2D :func:`.kernels._p2g`.
@@ -212,12 +215,22 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
     dinv = 4.0 * inv_dx * inv_dx  # APIC D^-1 for quadratic B-splines
     nx, ny, nz = grid.shape[0], grid.shape[1], grid.shape[2]
     i0, i1, j0, j1, k0, k1 = box
+    layer = ny * nz
     for b in prange(n_blocks):
-        bb = buf[b].reshape((nx * ny * nz, 7))  # flat node index (i ny + j) nz + k
+        bb = buf[b].reshape((nx * layer, 7))  # flat node index (i ny + j) nz + k
         b1 = buf1[b]
-        bb[:, :] = 0.0
         b1[i0:i1, j0:j1, k0:k1, :] = 0.0
         start, end = _block_bounds(n, n_blocks, b)
+        lo = nx
+        hi = 0
+        for p in range(start, end):
+            ix = int((x[p, 0] - origin[0]) * inv_dx - 0.5)  # as _bspline_weights
+            lo = min(lo, ix)
+            hi = max(hi, ix + 3)
+        lo = min(lo, hi)
+        rows[b, 0] = lo
+        rows[b, 1] = hi
+        bb[lo * layer:hi * layer, :] = 0.0
         for p in range(start, end):
             ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
             iy, fy, wy0, wy1, wy2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
@@ -295,14 +308,16 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
             for k in range(nz):
                 sm = 0.0
                 for b in range(n_blocks):
-                    sm += buf[b, i, j, k, 0]
+                    if rows[b, 0] <= i < rows[b, 1]:
+                        sm += buf[b, i, j, k, 0]
                 grid[i, j, k, 0] = sm
                 for a in range(3):
                     sp = 0.0
                     sf = 0.0
                     for b in range(n_blocks):
-                        sp += buf[b, i, j, k, 1 + a]
-                        sf += buf[b, i, j, k, 4 + a]
+                        if rows[b, 0] <= i < rows[b, 1]:
+                            sp += buf[b, i, j, k, 1 + a]
+                            sf += buf[b, i, j, k, 4 + a]
                     grid[i, j, k, 1 + a] = sp + sf
                     grid_v_star[i, j, k, a] = sp / sm if sm > 0.0 else 0.0
     for i in prange(i0, i1):

@@ -171,6 +171,7 @@ class Simulation3D(Simulation):
         self.grid_m = self.grid[..., 0]
         self._grid_v_star = np.zeros(shape + (3,))
         self._buf = np.zeros((self.threads,) + shape + (7,))
+        self._rows = np.zeros((self.threads, 2), np.int64)  # node layers each block touches
         self.grid1 = np.zeros(shape + (K3.F1_SIZE,))
         self._buf1 = np.zeros((self.threads,) + shape + (K3.F1_SIZE,))
         self._status = np.zeros((self.threads, 4))
@@ -255,7 +256,7 @@ class Simulation3D(Simulation):
         self._box = self._field_box()
         K3._p2g(self.x, self.v, self.C, self.mass, self.vol0, self.J, self.stress, self.origin,
                 self.bed.dx, self.dt, self.threads, self.grid, self._grid_v_star, self._buf,
-                self._bodies, self._reach, self._box, self.side_mask, self.grid1, self._buf1)
+                self._rows, self._bodies, self._reach, self._box, self.side_mask, self.grid1, self._buf1)
 
     def _grid_update(self):
         damping = np.exp(-self.damping_rate * self.dt)
