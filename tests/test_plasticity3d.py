@@ -93,7 +93,7 @@ def test_g2p_matches_naive():
     none = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)))
     K3._g2p(x, v, C, dlogJ, grid, v_star, flip, ORIGIN, DX, dt, 2, ORIGIN + DX,
             ORIGIN + (np.array(SHAPE) - 2) * DX, status, np.zeros(n, np.int64),
-            np.zeros(SHAPE + (K3.F1_SIZE,)), none, np.zeros(0))
+            np.zeros(SHAPE + (K3.F1_SIZE,)), none, np.zeros((0, 3)), np.zeros(0))
     np.testing.assert_allclose(v, ref_v, rtol=0, atol=1e-12)
     np.testing.assert_allclose(C, ref_C, rtol=0, atol=1e-9)
     np.testing.assert_allclose(x, ref_x, rtol=0, atol=1e-15)

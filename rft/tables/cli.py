@@ -4,6 +4,7 @@
     rft tables fit FILE [--json]
     rft tables compare FILE [--json]
     rft tables plot FILE -o FIG.png [--dpi N]
+    rft tables symmetrize IN OUT [--overwrite] [--json]
     rft tables list
 
 ``rft tables generate`` runs the solvers, so it lives in :mod:`solvers.sweep.cli`; the ``rft``
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 __all__ = ["main", "build_parser"]
@@ -72,6 +74,15 @@ def _cmd_compare(args) -> int:
               f"opposite signs (|value| > {c.sign_tolerance}) at {len(c.sign_differs[name])} "
               f"cases" + (": " + " ".join(f"({b:g},{g:g})" for b, g in c.sign_differs[name])
                           if c.sign_differs[name] else ""))
+    for name in ("z", "x"):
+        low, mean, high = c.offset_range(name)
+        rows = len({b for b, _ in c.offsets[name]})
+        print(f"  alpha_{name} zero contour, table - Li: {low:+.1f} to {high:+.1f} deg of gamma "
+              f"(mean {mean:+.1f}) over {rows} beta rows")
+    print("  ratios to zeta, table | Li:")
+    for name, v in c.landmarks.items():
+        error = f" +- {v['stderr']:.3f}" if math.isfinite(v["stderr"]) else ""
+        print(f"    {name:16s} {v['table']:7.3f}{error:9s} | {v['li']:6.3f}")
     print("  zero crossings along gamma (deg), table | Li:")
     for name in ("x", "z"):
         for beta, mine, li in c.crossings[name]:
@@ -87,6 +98,26 @@ def _cmd_plot(args) -> int:
 
     plot_table(args.file, args.output, dpi=args.dpi)
     print(f"wrote {args.output}")
+    return 0
+
+
+def _cmd_symmetrize(args) -> int:
+    from rft.tables.symmetry import symmetrize_file
+
+    table = symmetrize_file(args.input, args.output, overwrite=args.overwrite)
+    keys = ("symmetry_orbits", "symmetry_zero_alpha_x", "symmetry_filled",
+            "symmetry_max_asymmetry", "symmetry_max_asymmetry_at")
+    if args.json:
+        print(json.dumps({"input": args.input, "output": args.output,
+                          **{k: table.attrs[k] for k in keys}}))
+        return 0
+    a = table.attrs
+    print(f"wrote {args.output}: {args.input} averaged over {a['symmetry_orbits']} orbits of "
+          f"the half-turn and mirror symmetries ({a['symmetry_zero_alpha_x']} with alpha_x = 0, "
+          f"{a['symmetry_filled']} cases filled by symmetry)")
+    print(f"  largest asymmetry: {a['symmetry_max_asymmetry']:.3g} standard errors, "
+          f"{a['symmetry_max_asymmetry_at']}")
+    print("  measured values kept in raw_alpha, raw_stderr, raw_status")
     return 0
 
 
@@ -133,6 +164,14 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("-o", "--output", required=True, metavar="FIG.png", help="image file")
     plot.add_argument("--dpi", type=int, default=150, help="image resolution (dots per inch)")
     plot.set_defaults(func=_cmd_plot)
+
+    sym = sub.add_parser("symmetrize", help="average each orbit of the plate's half-turn and "
+                         "mirror symmetries into a new table", formatter_class=HELP_FORMAT)
+    sym.add_argument("input", metavar="IN", help="table file")
+    sym.add_argument("output", metavar="OUT", help="new table file")
+    sym.add_argument("--overwrite", action="store_true", help="replace OUT if it exists")
+    sym.add_argument("--json", action="store_true", help="print JSON")
+    sym.set_defaults(func=_cmd_symmetrize)
 
     listing = sub.add_parser("list", help="shipped tables (names for TableBackend(name=...))",
                              formatter_class=HELP_FORMAT)

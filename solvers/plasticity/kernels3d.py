@@ -509,14 +509,16 @@ def _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravit
 # fastmath without "nnan" (and "ninf"): those would let LLVM assume away the NaN check below
 @njit(cache=True, parallel=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
 def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, hi, status,
-         side_mask, grid1, bodies, reach):
+         side_mask, grid1, bodies, vel, reach):
     """Gather velocity and APIC matrix, advect, and record each point's ln det(I + dt C).
 
     As the 2D :func:`.kernels._g2p` (no J-bar): v = v_pic + flip (v_old - sum w v_star);
     positions and C follow the updated grid; a point reads the nodes of its ``side_mask``
-    from the second field; a point whose step would cross an intruder's surface is held.
+    from the second field; a point whose step would cross an intruder's surface, relative to
+    the body moving in the same step at ``vel`` (n_int, 3), moves with the body instead, and a
+    point round-off left a hair inside a body is put back on its surface.
     ``status`` (n_blocks, 4): largest squared speed, points outside the safe box [lo, hi],
-    NaN velocities, held points.
+    NaN velocities, points carried or put back.
     """
     n = x.shape[0]
     inv_dx = 1.0 / dx
@@ -597,13 +599,25 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
             C[p, 2, 0] = c20 * dinv
             C[p, 2, 1] = c21 * dinv
             C[p, 2, 2] = c22 * dinv
-            if mask != 0 and _move_hits_intruder(x[p, 0], x[p, 1], x[p, 2], dt * vx, dt * vy,
-                                                 dt * vz, pos, rot, half, reach):
+            hit = False
+            vbx = vby = vbz = 0.0
+            if mask != 0:
+                hit, vbx, vby, vbz = _move_hits_intruder(x[p, 0], x[p, 1], x[p, 2], dt * vx,
+                                                         dt * vy, dt * vz, dt, pos, rot, half,
+                                                         vel, reach)
+            if hit:  # carried by the body this step, so it stays on its own side
+                x[p, 0] += dt * vbx
+                x[p, 1] += dt * vby
+                x[p, 2] += dt * vbz
                 n_held += 1
             else:
                 x[p, 0] += dt * vx
                 x[p, 1] += dt * vy
                 x[p, 2] += dt * vz
+            if mask != 0:
+                x[p, 0], x[p, 1], x[p, 2], moved = _out_of_intruder(x[p, 0], x[p, 1], x[p, 2],
+                                                                    pos, rot, half, reach)
+                n_held += moved
             dlogJ[p] = _log_near_one(_det_step(C[p], dt))
             s2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
             if s2 != s2:
@@ -636,12 +650,33 @@ def _det_step(c, dt):
 
 
 @njit(cache=True, inline="always")
-def _move_hits_intruder(px, py, pz, ux, uy, uz, pos, rot, half, reach):
-    """True when the step from p by u meets the nearest intruder's surface."""
+def _move_hits_intruder(px, py, pz, ux, uy, uz, dt, pos, rot, half, vel, reach):
+    """Whether the step u from p meets the nearest intruder's surface, taken relative to the
+    intruder, which moves in the same step at its velocity (the 2D
+    :func:`.kernels._move_hits_intruder`: a body can overrun a point as well as a point cross a
+    body). Returns (hit, vbx, vby, vbz), the last three that velocity."""
     k = _nearest_intruder(px, py, pz, pos, reach)
     if k < 0:
-        return False
-    return _segment_hits_box(px, py, pz, px + ux, py + uy, pz + uz, k, pos, rot, half)
+        return False, 0.0, 0.0, 0.0
+    vbx, vby, vbz = vel[k, 0], vel[k, 1], vel[k, 2]
+    hit = _segment_hits_box(px, py, pz, px + ux - dt * vbx, py + uy - dt * vby,
+                            pz + uz - dt * vbz, k, pos, rot, half)
+    return hit, vbx, vby, vbz
+
+
+@njit(cache=True, inline="always")
+def _out_of_intruder(px, py, pz, pos, rot, half, reach):
+    """(px, py, pz, moved): a point inside the nearest intruder moved onto its surface, a hair
+    outside (1e-9 m), along the outward normal; any other point unchanged (the 2D
+    :func:`.kernels._out_of_intruder`)."""
+    k = _nearest_intruder(px, py, pz, pos, reach)
+    if k < 0:
+        return px, py, pz, False
+    sd, nxo, nyo, nzo = _box_sdf(px, py, pz, k, pos, rot, half)
+    if sd >= 0.0:
+        return px, py, pz, False
+    push = 1e-9 - sd
+    return px + push * nxo, py + push * nyo, pz + push * nzo, True
 
 
 # ---------------------------------------------------------------------------- constitutive

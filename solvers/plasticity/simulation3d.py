@@ -175,7 +175,7 @@ class Simulation3D(Simulation):
         self.grid1 = np.zeros(shape + (K3.F1_SIZE,))
         self._buf1 = np.zeros((self.threads,) + shape + (K3.F1_SIZE,))
         self._status = np.zeros((self.threads, 4))
-        self.held_points = 0
+        self.held_points = 0  # point-steps carried by an intruder so as not to cross it
         self.side_mask = np.zeros(n, np.int64)
         self.dlogJ = np.zeros(n)
         self.part_force = np.zeros((len(self.intruders), 3))
@@ -269,7 +269,8 @@ class Simulation3D(Simulation):
     def _g2p(self):
         K3._g2p(self.x, self.v, self.C, self.dlogJ, self.grid, self._grid_v_star, self.flip,
                 self.origin, self.bed.dx, self.dt, self.threads, self.safe_lo, self.safe_hi,
-                self._status, self.side_mask, self.grid1, self._bodies, self._reach)
+                self._status, self.side_mask, self.grid1, self._bodies, self.int_vel,
+                self._reach)
         self._check()
 
     def _constitutive_update(self):
