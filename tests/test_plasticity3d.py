@@ -279,7 +279,7 @@ def test_plate_spanning_a_slab_gives_the_2d_alpha():
     at 30 deg attack moving at 45 deg down, against the 2D solver's rfp at the same resolution
     (4 cells per length, one point per cell per direction, to keep it seconds). Its second field
     meets no wall but the side walls, where the y velocity it loses is zero by symmetry, so the
-    two solvers agree to round-off. Measured: 3D / 2D - 1 = -1.1e-13 (alpha_x) and 1.4e-13
+    two solvers agree to round-off. Measured: 3D / 2D - 1 = -1.2e-13 (alpha_x) and 1.1e-13
     (alpha_z) here; at 2 points per cell, (0, 90), (30, 0) and (90, 0) deg agree in all six
     printed digits (the issue asked 5 %)."""
     from solvers.plasticity import rfp
