@@ -17,6 +17,8 @@ CELLS = (5, 4, 4)  # a small grid laid out as Simulation3D lays it out: 3 ghost 
 SHAPE = tuple(c + 7 for c in CELLS)
 ORIGIN = np.full(3, -3 * DX)
 WALLS = np.array([3, 3 + CELLS[0], 3, 3 + CELLS[1], 3], np.int64)
+NO_BODIES = (np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)),
+             np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0, np.int64))
 
 
 def _random_rotation(rng):
@@ -69,7 +71,7 @@ def test_p2g_matches_naive():
     grid = np.zeros(SHAPE + (4,))
     v_star = np.zeros(SHAPE + (3,))
     grid1 = np.zeros(SHAPE + (K3.F1_SIZE,))
-    none = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)))
+    none = NO_BODIES
     K3._p2g(x, v, C, mass, vol, np.ones(n), stress, ORIGIN, DX, dt, blocks, grid, v_star,
             np.full((blocks,) + SHAPE + (7,), np.nan), np.zeros((blocks, 2), np.int64), none, np.zeros(0), (0,) * 6,
             np.zeros(n, np.int64), grid1, np.zeros((blocks,) + SHAPE + (K3.F1_SIZE,)))
@@ -90,7 +92,7 @@ def test_g2p_matches_naive():
     flip, dt = 0.99, 1e-3
     ref_v, ref_C, ref_x, ref_dlogJ = naive.g2p_3d(x, v, grid[..., 1:], v_star, flip, ORIGIN, DX, dt)
     C, dlogJ, status = np.zeros((n, 3, 3)), np.zeros(n), np.zeros((2, 4))
-    none = (np.zeros((0, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3)))
+    none = NO_BODIES
     K3._g2p(x, v, C, dlogJ, grid, v_star, flip, ORIGIN, DX, dt, 2, ORIGIN + DX,
             ORIGIN + (np.array(SHAPE) - 2) * DX, status, np.zeros(n, np.int64),
             np.zeros(SHAPE + (K3.F1_SIZE,)), none, np.zeros((0, 3)), np.zeros(0))
@@ -368,3 +370,39 @@ def test_plate_turned_out_of_plane_mirrors_in_y():
     scale = np.abs(plus).max()
     np.testing.assert_allclose(minus * [1, -1, 1], plus, rtol=0, atol=1e-9 * scale)
     assert np.abs(plus[-50:, 1]).mean() > 0.02 * scale  # a real sideways force
+
+
+def test_union_of_two_plates_reports_each_part_and_keeps_the_mirror_symmetry():
+    """A rigid union of boxes reports each part's force: two zero-thickness plates tilted at
+    -+22.5 deg, mirror images about the bed's mid-plane x = 7 cells (points and nodes
+    symmetric too), pushed down as one body: the parts' forces mirror each other to round-off
+    at every step, and match two plates run as separate intruders.
+
+    (A V of two such plates meeting at an apex, the seed's V, breaks this symmetry in both the
+    2D and the 3D solver at this 1 cm grid, each arm's force off by up to 46 %, and the 2D V
+    runs away at most placements: NOTES.md, "a runaway at a body's corner".)"""
+    from solvers.plasticity.shapes3d import Union3D
+    dx, L = 0.01, 0.03
+    B = 4 * dx
+    tilt = {"left": np.pi - np.radians(22.5), "right": np.radians(22.5)}
+    offset = {"left": -3.5 * dx, "right": 3.5 * dx}
+    plates = {part: Plate3D(L, 2 * dx, part=part, rotation=rotation_xz(a),
+                            centre=(offset[part], 0.0, 0.0)) for part, a in tilt.items()}
+    bed = dict(width=14 * dx, breadth=B, height=10 * dx, dx=dx)
+    move = dict(velocity=(0.0, 0.0, -0.2), ramp_time=0.004)
+    centre = np.array([7.0 * dx, 0.5 * B, 5.21 * dx])
+    union = Simulation3D(Bed3D(**bed), GLASS_BEADS,
+                         [Intruder3D(Union3D(list(plates.values())), position=centre, **move)], threads=1)
+    apart = Simulation3D(Bed3D(**bed), GLASS_BEADS,
+                         [Intruder3D(Plate3D(L, 2 * dx, rotation=rotation_xz(tilt[p])),
+                                     position=centre + [offset[p], 0, 0], name=p, **move)
+                          for p in tilt], threads=1)
+    assert union.part_names == [("intruder", "left"), ("intruder", "right")]
+    for sim in (union, apart):
+        sim.settle(duration=60 * sim.dt)
+        sim.run(200 * sim.dt, record_every=1)
+    f = union.force_history()[1]
+    scale = np.abs(f).max()
+    np.testing.assert_allclose(f[:, 1], f[:, 0] * [-1, 1, 1], rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(apart.force_history()[1], f, rtol=0, atol=1e-9 * scale)
+    assert f[-20:, 0, 2].mean() > 2.0  # a real force (N)

@@ -12,7 +12,7 @@ Bed, Intruder, Simulation        scenario
 Circle, Polygon, Plate, Union    intruder shapes (signed distance)
 rfp, RFPResult                   one resistive-force-plot case
 Bed3D, Intruder3D, Simulation3D  the 3D solver (simulation3d.py; box and plate intruders)
-Box, Plate3D, rotation_xz, rotation_z  3D intruder shapes and rotations (shapes3d.py)
+Box, Plate3D, Union3D            3D intruder shapes (shapes3d.py; rotation_xz, rotation_z)
 rfp3d                            one 3D case (beta, gamma, psi): a rectangular plate, or one
                                  spanning a slab (plane strain)
 batch_means                      steady-state mean and standard error
@@ -25,14 +25,15 @@ from .errors import InputError, RegimeWarning, SimulationError
 from .material import GLASS_BEADS, Material
 from .shapes import Circle, Plate, Polygon, Segment, Union
 from .simulation import Bed, Intruder, Simulation, Snapshot
-from .shapes3d import Box, Plate3D, rotation_xz, rotation_z
+from .shapes3d import Box, Plate3D, Union3D, rotation_xz, rotation_z
 from .simulation3d import Bed3D, Intruder3D, Simulation3D
 from .stats import batch_means
 
 __all__ = ["Material", "GLASS_BEADS", "Bed", "Intruder", "Simulation", "Snapshot", "Circle",
            "Polygon", "Plate", "Segment", "Union", "rfp", "RFPResult", "batch_means", "InputError",
            "SimulationError", "RegimeWarning", "plot_flow", "plot_density", "Bed3D", "Intruder3D",
-           "Simulation3D", "Box", "Plate3D", "rotation_xz", "rotation_z", "rfp3d"]
+           "Simulation3D", "Box", "Plate3D", "Union3D", "rotation_xz", "rotation_z",
+           "rfp3d"]
 
 
 def __getattr__(name):

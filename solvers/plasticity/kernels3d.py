@@ -19,10 +19,12 @@ Layout of the state arrays (n material points, grid of nx by ny by nz nodes, nod
   intruders (components in :data:`F1_MASS` ...), and ``side_mask`` (n,) int64, each point's
   stencil nodes that are through a body (27 bits, bit 9 i + 3 j + k)
 
-Intruders are boxes in their body frame (``bodies`` = (pos (m, 3), rot (m, 3, 3), half (m, 3)):
-centre, rotation whose columns are the body axes in the world frame, half extents). A zero half
-extent is a zero-thickness rectangular plate; a node exactly on it belongs to the side its body
-axis points to (the 2D solver's rule: a node on a plate belongs to the side to its left).
+Intruders are unions of boxes: ``bodies`` = (pos (m, 3) the intruders' centres, prim_start (m,)
+and prim_count (m,) each intruder's boxes, then per box: prim_pos (P, 3) its world centre,
+prim_rot (P, 3, 3) its rotation (columns: its axes in the world frame), prim_half (P, 3) its half
+extents, prim_part (P,) its part index). A zero half extent is a zero-thickness rectangular
+plate; a node exactly on it belongs to the side its axis points to (the 2D solver's rule: a node
+on a plate belongs to the side to its left).
 
 Kernels that loop over material points split them into ``n_blocks`` contiguous blocks run under
 ``prange``; P2G scatters into one grid buffer per block and reduces afterwards (no atomics,
@@ -150,6 +152,29 @@ def _segment_hits_box(ax, ay, az, bx, by, bz, k, pos, rot, half):
     return True
 
 
+@njit(cache=True)
+def _intruder_sdf(px, py, pz, k, bodies):
+    """Signed distance of a world point to intruder k (the union of its boxes), the outward
+    normal there and the part index of the nearest box: (d, nx, ny, nz, part)."""
+    _, start, count, qpos, qrot, qhalf, qpart = bodies
+    best, bnx, bny, bnz, part = 1e300, 0.0, 0.0, 1.0, -1
+    for q in range(start[k], start[k] + count[k]):
+        d, nxo, nyo, nzo = _box_sdf(px, py, pz, q, qpos, qrot, qhalf)
+        if d < best:
+            best, bnx, bny, bnz, part = d, nxo, nyo, nzo, qpart[q]
+    return best, bnx, bny, bnz, part
+
+
+@njit(cache=True)
+def _segment_hits_intruder(ax, ay, az, bx, by, bz, k, bodies):
+    """True when the world segment a-b meets any box of intruder k."""
+    _, start, count, qpos, qrot, qhalf, _ = bodies
+    for q in range(start[k], start[k] + count[k]):
+        if _segment_hits_box(ax, ay, az, bx, by, bz, q, qpos, qrot, qhalf):
+            return True
+    return False
+
+
 @njit(cache=True, inline="always")
 def _nearest_intruder(px, py, pz, pos, reach):
     """Index of the intruder whose centre is nearest the point within its ``reach``, or -1."""
@@ -174,11 +199,10 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
 
     Returns (mask, k, nx, ny, nz): the 27-bit mask, the nearest intruder within reach (-1 if
     none) and the outward unit normal of its surface at the point."""
-    pos, rot, half = bodies
-    best = _nearest_intruder(px, py, pz, pos, reach)
+    best = _nearest_intruder(px, py, pz, bodies[0], reach)
     if best < 0:
         return 0, -1, 0.0, 0.0, 0.0
-    sd, nxo, nyo, nzo = _box_sdf(px, py, pz, best, pos, rot, half)
+    sd, nxo, nyo, nzo, _ = _intruder_sdf(px, py, pz, best, bodies)
     if sd > NEAR_POINT * dx:  # no stencil node or front node of this point is near the body
         return 0, -1, 0.0, 0.0, 0.0
     mask = 0
@@ -190,7 +214,7 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
             yn = origin[1] + (iy + j) * dx
             for k in range(3):
                 zn = origin[2] + (iz + k) * dx
-                if _segment_hits_box(px, py, pz, xn, yn, zn, best, pos, rot, half):
+                if _segment_hits_intruder(px, py, pz, xn, yn, zn, best, bodies):
                     mask |= 1 << (9 * i + 3 * j + k)
     return mask, best, nxo, nyo, nzo
 
@@ -466,7 +490,7 @@ def _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravit
     normal; the grains' own field is constrained the same way at nodes less than ``front``
     cells in front of the surface. The momentum that costs is the grains' force on the body.
     """
-    pos, rot, half = bodies
+    pos = bodies[0]
     i0, i1, j0, j1, k0, k1 = box
     inv_dt = 1.0 / dt
     nvec = np.empty(3)
@@ -485,7 +509,7 @@ def _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravit
                 k = _nearest_intruder(xi, yj, zl, pos, reach)
                 if k < 0:
                     k = int(c[F1_BODY] / m1 + 0.5) if m1 > 0.0 else 0
-                sd, sx, sy, sz = _box_sdf(xi, yj, zl, k, pos, rot, half)
+                sd, sx, sy, sz, part = _intruder_sdf(xi, yj, zl, k, bodies)
                 coulomb = contact[k] == CONTACT_COULOMB
                 if m1 > 0.0:
                     for a in range(3):
@@ -495,14 +519,14 @@ def _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravit
                     for a in range(3):
                         nvec[a] = c[F1_NORMAL + a] / nn if nn > 0.0 else _pick(a, sx, sy, sz)
                     _constrain(c, F1_MOM, m1, share, nvec, vel[k], coulomb, mu_w[k], inv_dt,
-                               part_force, k)
+                               part_force, part)
                 m0 = grid[i, j, l, 0]
                 if front <= 0.0 or m0 <= 0.0 or n0 <= 0.0 or sd >= front * dx:
                     continue
                 for a in range(3):
                     nvec[a] = c[F1_FRONT + a] / n0
                 _constrain(grid[i, j, l], 1, m0, share, nvec, vel[k], coulomb, mu_w[k], inv_dt,
-                           part_force, k)
+                           part_force, part)
 
 
 # ---------------------------------------------------------------------------- G2P
@@ -523,7 +547,6 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
     n = x.shape[0]
     inv_dx = 1.0 / dx
     dinv = 4.0 * inv_dx * inv_dx
-    pos, rot, half = bodies
     ny, nz = grid.shape[1], grid.shape[2]
     n_nodes = grid.shape[0] * ny * nz
     gv = grid.reshape((n_nodes, 4))  # flat node index (i ny + j) nz + k
@@ -603,8 +626,8 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
             vbx = vby = vbz = 0.0
             if mask != 0:
                 hit, vbx, vby, vbz = _move_hits_intruder(x[p, 0], x[p, 1], x[p, 2], dt * vx,
-                                                         dt * vy, dt * vz, dt, pos, rot, half,
-                                                         vel, reach)
+                                                         dt * vy, dt * vz, dt, bodies, vel,
+                                                         reach)
             if hit:  # carried by the body this step, so it stays on its own side
                 x[p, 0] += dt * vbx
                 x[p, 1] += dt * vby
@@ -616,7 +639,7 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
                 x[p, 2] += dt * vz
             if mask != 0:
                 x[p, 0], x[p, 1], x[p, 2], moved = _out_of_intruder(x[p, 0], x[p, 1], x[p, 2],
-                                                                    pos, rot, half, reach)
+                                                                    bodies, reach)
                 n_held += moved
             dlogJ[p] = _log_near_one(_det_step(C[p], dt))
             s2 = v[p, 0] * v[p, 0] + v[p, 1] * v[p, 1] + v[p, 2] * v[p, 2]
@@ -650,29 +673,29 @@ def _det_step(c, dt):
 
 
 @njit(cache=True, inline="always")
-def _move_hits_intruder(px, py, pz, ux, uy, uz, dt, pos, rot, half, vel, reach):
+def _move_hits_intruder(px, py, pz, ux, uy, uz, dt, bodies, vel, reach):
     """Whether the step u from p meets the nearest intruder's surface, taken relative to the
     intruder, which moves in the same step at its velocity (the 2D
     :func:`.kernels._move_hits_intruder`: a body can overrun a point as well as a point cross a
     body). Returns (hit, vbx, vby, vbz), the last three that velocity."""
-    k = _nearest_intruder(px, py, pz, pos, reach)
+    k = _nearest_intruder(px, py, pz, bodies[0], reach)
     if k < 0:
         return False, 0.0, 0.0, 0.0
     vbx, vby, vbz = vel[k, 0], vel[k, 1], vel[k, 2]
-    hit = _segment_hits_box(px, py, pz, px + ux - dt * vbx, py + uy - dt * vby,
-                            pz + uz - dt * vbz, k, pos, rot, half)
+    hit = _segment_hits_intruder(px, py, pz, px + ux - dt * vbx, py + uy - dt * vby,
+                                 pz + uz - dt * vbz, k, bodies)
     return hit, vbx, vby, vbz
 
 
 @njit(cache=True, inline="always")
-def _out_of_intruder(px, py, pz, pos, rot, half, reach):
+def _out_of_intruder(px, py, pz, bodies, reach):
     """(px, py, pz, moved): a point inside the nearest intruder moved onto its surface, a hair
     outside (1e-9 m), along the outward normal; any other point unchanged (the 2D
     :func:`.kernels._out_of_intruder`)."""
-    k = _nearest_intruder(px, py, pz, pos, reach)
+    k = _nearest_intruder(px, py, pz, bodies[0], reach)
     if k < 0:
         return px, py, pz, False
-    sd, nxo, nyo, nzo = _box_sdf(px, py, pz, k, pos, rot, half)
+    sd, nxo, nyo, nzo, _ = _intruder_sdf(px, py, pz, k, bodies)
     if sd >= 0.0:
         return px, py, pz, False
     push = 1e-9 - sd
@@ -703,10 +726,10 @@ def _constitutive_update(C, J, dlogJ, stress, dt, bulk, shear, mu_c, n_blocks):
 
 
 @njit(cache=True)
-def _points_sdf(x, k, pos, rot, half, out):
-    """Signed distance of each point ``x`` (n, 3) to box k into ``out`` (n,)."""
+def _points_sdf(x, k, bodies, out):
+    """Signed distance of each point ``x`` (n, 3) to intruder k into ``out`` (n,)."""
     for p in range(x.shape[0]):
-        d, _, _, _ = _box_sdf(x[p, 0], x[p, 1], x[p, 2], k, pos, rot, half)
+        d, _, _, _, _ = _intruder_sdf(x[p, 0], x[p, 1], x[p, 2], k, bodies)
         out[p] = d
 
 

@@ -33,6 +33,7 @@ import numpy as np
 from . import kernels3d as K3
 from .errors import InputError
 from .kernels import CONTACT_COULOMB, CONTACT_ROUGH
+from .shapes3d import volumes_of
 from .simulation import CONTACT_FRONT, FLIP, Simulation
 
 FIELD_REACH_3D = K3.NEAR_POINT
@@ -91,7 +92,7 @@ class Intruder3D:
 
     Parameters
     ----------
-    shape : Box (:mod:`.shapes3d`)
+    shape : Box or Union3D (:mod:`.shapes3d`)
     position : (3,) float, world position of the body origin (m)
     rotation : (3, 3) float or None, columns are the body axes in the world frame
         (:func:`.shapes3d.rotation_xz`); None is the identity
@@ -128,7 +129,7 @@ class Intruder3D:
 
 
 class Simulation3D(Simulation):
-    """Explicit 3D MPM of a granular bed with rigid box intruders.
+    """Explicit 3D MPM of a granular bed with rigid intruders made of boxes.
 
     Parameters as :class:`~solvers.plasticity.Simulation` (``bed`` a :class:`Bed3D`,
     ``intruders`` :class:`Intruder3D`), less the options the 3D solver does not have yet: the
@@ -178,7 +179,7 @@ class Simulation3D(Simulation):
         self.held_points = 0  # point-steps carried by an intruder so as not to cross it
         self.side_mask = np.zeros(n, np.int64)
         self.dlogJ = np.zeros(n)
-        self.part_force = np.zeros((len(self.intruders), 3))
+        self.part_force = np.zeros((len(self.part_names), 3))
         self._init_run_state()
 
     # ------------------------------------------------------------------ setup
@@ -187,25 +188,47 @@ class Simulation3D(Simulation):
         return it.shape.bound_radius()
 
     def _pack_intruders(self):
+        """Intruder and box arrays for the kernels (:mod:`.kernels3d`, ``bodies``)."""
         its = self.intruders
         n = len(its)
-        self.part_names = [(it.name, it.shape.part) for it in its]
+        self.part_names = []
+        start, count, off, rot, half, part, owner = [], [], [], [], [], [], []
+        for k, it in enumerate(its):
+            boxes = it.shape.boxes()
+            start.append(len(owner))
+            count.append(len(boxes))
+            for b in boxes:
+                if (it.name, b.part) not in self.part_names:
+                    self.part_names.append((it.name, b.part))
+                part.append(self.part_names.index((it.name, b.part)))
+                owner.append(k)
+                off.append(it.rotation @ np.asarray(b.centre))
+                rot.append(it.rotation @ b.rotation)
+                half.append(b.half)
         self.int_pos = np.array([it.position for it in its], float).reshape(n, 3)
-        self.int_rot = np.array([it.rotation for it in its], float).reshape(n, 3, 3)
-        self.int_half = np.array([it.shape.half for it in its], float).reshape(n, 3)
+        self._prim_owner = np.asarray(owner, np.int64)
+        self._prim_off = np.asarray(off, float).reshape(-1, 3)
+        self._prim_pos = self.int_pos[self._prim_owner] + self._prim_off
+        self._prim = (np.asarray(start, np.int64), np.asarray(count, np.int64), self._prim_pos,
+                      np.asarray(rot, float).reshape(-1, 3, 3),
+                      np.asarray(half, float).reshape(-1, 3), np.asarray(part, np.int64))
         self.int_vel = np.zeros((n, 3))
         self.int_angle = np.zeros(n)  # the 2D driver advances these; no rotation in 3D yet
         self.int_omega = np.zeros(n)
         self.int_contact = np.array([CONTACT_ROUGH if it.contact == "rough" else CONTACT_COULOMB
                                      for it in its], np.int64)
         self.int_mu = np.array([it.mu_w for it in its], float)
-        self._bodies = (self.int_pos, self.int_rot, self.int_half)
+        self._bodies = (self.int_pos,) + self._prim
         self._bound_radius = np.array([it.shape.bound_radius() for it in its])
         self._reach = self._bound_radius + FIELD_REACH_3D * self.bed.dx
 
+    def _advance_intruders(self):
+        super()._advance_intruders()
+        self._prim_pos[:] = self.int_pos[self._prim_owner] + self._prim_off
+
     def _sdf_points(self, pts, k):
         out = np.empty(len(pts))
-        K3._points_sdf(np.ascontiguousarray(pts, float), k, *self._bodies, out)
+        K3._points_sdf(np.ascontiguousarray(pts, float), k, self._bodies, out)
         return out
 
     def _check_intruders_inside(self):
@@ -215,7 +238,7 @@ class Simulation3D(Simulation):
         lo = self.origin + dx
         hi = self.origin + (np.array([self.nx, self.ny, self.nz]) - 2.0) * dx
         for k, it in enumerate(self.intruders):
-            corners = self.int_pos[k] + it.shape.corners() @ self.int_rot[k].T
+            corners = self.int_pos[k] + it.shape.corners() @ it.rotation.T
             if np.any(corners < lo) or np.any(corners > hi):
                 raise InputError(
                     f"intruder {it.name!r} spans {corners.min(axis=0).round(5).tolist()} to "
@@ -285,10 +308,13 @@ class Simulation3D(Simulation):
         return out
 
     def static_force(self):
-        """(n_parts, 3) float: the buoyancy rho_c g V (up) of each intruder (zero for a
-        zero-thickness plate): the net traction of a geostatic bed on a closed body."""
-        out = np.zeros((len(self.intruders), 3))
-        out[:, 2] = [self.material.rho_c * self.g * it.shape.volume() for it in self.intruders]
+        """(n_parts, 3) float: the buoyancy rho_c g V (up) of each part (zero for
+        zero-thickness plates): the net traction of a geostatic bed on a closed body. V sums
+        the part's boxes (overlaps counted twice; a box reaching past a wall counts whole)."""
+        out = np.zeros((len(self.part_names), 3))
+        for it in self.intruders:
+            for part, volume in volumes_of(it.shape).items():
+                out[self.part_names.index((it.name, part)), 2] = self.material.rho_c * self.g * volume
         return out
 
     def point_pressure(self):
