@@ -32,9 +32,15 @@ def throughput(threads, dx=0.0025, steps=300, contact="field, zero-thickness pla
     plate = Intruder(Plate(0.05, cells * dx), position=(0.2, 0.12), velocity=(0.0, -0.2),
                      ramp_time=1e-3)
     sim = Simulation(bed, GLASS_BEADS, [plate], threads=threads, contact_model=model)
-    sim.settle(duration=20 * sim.dt)  # compiles, then the plate moves
+    return _timed_steps(sim, steps, warm=20)
+
+
+def _timed_steps(sim, steps, warm):
+    """(point updates/s, points) of ``steps`` steps once the plate moves (after ``warm`` steps
+    of settling, which compile the kernels, and ``warm`` of motion)."""
+    sim.settle(duration=warm * sim.dt)
     sim.start_motion()
-    for _ in range(20):
+    for _ in range(warm):
         sim.step()
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -53,15 +59,7 @@ def throughput_3d(threads, dx=0.01, steps=100):
     plate = Intruder3D(Plate3D(0.05, 0.05), position=(0.1, 0.1, 0.09), velocity=(0.0, 0.0, -0.2),
                        ramp_time=1e-3)
     sim = Simulation3D(bed, GLASS_BEADS, [plate], threads=threads)
-    sim.settle(duration=10 * sim.dt)  # compiles, then the plate moves
-    sim.start_motion()
-    for _ in range(10):
-        sim.step()
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        sim.step()
-    wall = time.perf_counter() - t0
-    return len(sim.x) * steps / wall, len(sim.x)
+    return _timed_steps(sim, steps, warm=10)
 
 
 def main(argv=None):
