@@ -44,11 +44,11 @@ def _readme_command(section):
 
 
 def test_the_file_carries_checksums_and_points_inside_the_project(table):
-    """Upgraded to schema 2 (fletcher32 on every dataset, values unchanged); its convention
-    attribute names the project's own docs/conventions.md."""
+    """Schema 2 (fletcher32 on every dataset); its convention attribute names the project's own
+    docs/conventions.md."""
     import h5py
 
-    assert table.attrs["schema_version"] == SCHEMA_VERSION and "upgraded" in table.attrs
+    assert table.attrs["schema_version"] == SCHEMA_VERSION
     with h5py.File(TABLE, "r") as f:
         assert all(f[k].fletcher32 for k in ("beta", "gamma", "alpha", "stderr", "status"))
         for axis in ("beta", "gamma"):
@@ -57,10 +57,9 @@ def test_the_file_carries_checksums_and_points_inside_the_project(table):
     assert (TABLES.parent / "docs" / "conventions.md").is_file()
 
 
-def test_todays_solver_does_not_resume_this_file(table, readme_section):
-    """The file was made by the session-3 solver (node contact, 2.5-cell plates); rerun today,
-    the README's command must not resume it, and the job's check names what differs. The
-    README says so and names the commit that made it."""
+def test_the_readme_command_resumes_this_file(table, readme_section):
+    """Rerun today, the README's command resumes this file: the job's check finds no setting
+    that differs (so every case counts as done). The README names the commit that made it."""
     args = build_parser().parse_args(_readme_command(readme_section))
     assert Path(args.out).name == TABLE.name
     medium = {"mu_c": args.mu, "rho_c": args.rho_c, "g": args.g}
@@ -68,9 +67,9 @@ def test_todays_solver_does_not_resume_this_file(table, readme_section):
     beta, gamma = angle_grid(args.beta_step, args.gamma_step)
     differences = _differences(table, medium, settings, qualified_name(plasticity_case), beta,
                                gamma)
-    assert any("contact_model" in d for d in differences), differences
+    assert differences == []
     assert table.attrs["git_commit"][:7] in readme_section
-    assert "does not resume this file" in readme_section
+    assert "resumes where it stopped" in readme_section
 
 
 def test_readme_settings_text_matches_the_file(table, readme_section):
@@ -120,15 +119,45 @@ def test_vertical_plate_at_plus_and_minus_90_is_one_case(table):
     assert pairs >= 2
 
 
-@pytest.mark.parametrize("beta_deg, gamma_deg", [(30, 90), (30, -90)])
-def test_mirror_symmetry_for_vertical_motion(table, beta_deg, gamma_deg):
-    """Mirroring x -> -x maps (beta, +-90 deg) to (-beta, +-90 deg) with alpha_x -> -alpha_x:
-    the table obeys it within 3 combined standard errors (the grid is not mirror symmetric)."""
-    a, sa = _done(table, beta_deg, gamma_deg)
-    b, sb = _done(table, -beta_deg, gamma_deg)
-    bound = 3 * np.hypot(sa, sb)
-    assert abs(a[0] + b[0]) <= bound[0]
-    assert abs(a[1] - b[1]) <= bound[1]
+def test_mirror_pairs_are_exact_and_the_measurements_behind_them_agree(table, readme_section):
+    """Mirroring x -> -x maps (beta, +-90 deg) to (-beta, +-90 deg) with alpha_x -> -alpha_x.
+    The stored (symmetrised) table obeys it to round-off, alpha_x(0, +-90) = 0 included; the
+    measured values it was averaged from (raw_alpha) obey it within 3 combined standard errors
+    for the tilted plates (30 deg), and the README's count of outliers is the file's."""
+    beta = np.degrees(table.beta)
+    scale = np.abs(table.alpha).max()
+    for j in (0, table.gamma.size - 1):
+        np.testing.assert_allclose(table.alpha[::-1, j, 1], table.alpha[:, j, 1], rtol=0,
+                                   atol=1e-12 * scale)
+        np.testing.assert_allclose(table.alpha[::-1, j, 0], -table.alpha[:, j, 0], rtol=0,
+                                   atol=1e-12 * scale)
+        assert table.alpha[int(np.argmin(abs(beta))), j, 0] == 0.0
+    raw, raw_err = table.extra["raw_alpha"], table.extra["raw_stderr"]
+    i, k = int(np.argmin(abs(beta - 30))), int(np.argmin(abs(beta + 30)))
+    for j in (0, table.gamma.size - 1):
+        bound = 3 * np.hypot(raw_err[i, j], raw_err[k, j])
+        assert abs(raw[i, j, 0] + raw[k, j, 0]) <= bound[0]
+        assert abs(raw[i, j, 1] - raw[k, j, 1]) <= bound[1]
+    deviation = np.abs(raw - table.alpha) / raw_err
+    found = re.search(r"(\d+) of the (\d+) measured values lie more than 3 standard",
+                      " ".join(readme_section.split()))
+    assert found, "README section does not count the outliers"
+    assert int(found.group(1)) == np.sum(deviation > 3)
+    assert int(found.group(2)) == np.sum(raw_err > 0)
+
+
+def test_a_symmetric_body_pushed_straight_down_gets_no_sideways_force():
+    """The issue's 5 cm square plate 5 cm deep, with the shipped table found by name (the
+    session-3 table gave it F_x = -0.22 N against F_z = 27 N)."""
+    import trimesh
+
+    import rft
+
+    plate = rft.Body(trimesh.creation.box(extents=(0.05, 0.05, 0.002)))
+    w = rft.wrench(plate, rft.get_backend("table", name="glass_beads_lp"),
+                   position=(0.0, 0.0, -0.05), velocity=(0.0, 0.0, -0.01))
+    assert w.force[2] > 0
+    assert abs(w.force[0]) < 1e-12 * w.force[2] and abs(w.force[1]) < 1e-12 * w.force[2]
 
 
 def test_recompute_an_entry_at_reduced_settings(table):
@@ -138,9 +167,7 @@ def test_recompute_an_entry_at_reduced_settings(table):
     by 7-9 % from 8 to 12 cells (solvers/plasticity/NOTES.md). The vertical plate moving sideways
     is the case the study measured."""
     stored, _ = _done(table, -90, 0)
-    # the table predates the field contact: its scheme is today's node contact
-    settings = dict(table.settings, preset="quick", cells_per_length=8, travel=0.4,
-                    contact_model="node")
+    settings = dict(table.settings, preset="quick", cells_per_length=8, travel=0.4)
     result = plasticity_case(np.radians(-90.0), 0.0, **table.medium, **settings)
     fresh = np.array([result.alpha_x, result.alpha_z])
     assert np.linalg.norm(fresh - stored) <= 0.20 * np.linalg.norm(stored)
