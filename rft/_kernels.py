@@ -111,7 +111,8 @@ def _submerged_moments(ax, ay, az, bx, by, bz, cx, cy, cz, da, db, dc, area):
 @njit(cache=True, fastmath=False, nogil=True)
 def _leading_faces(triangles, normals, areas, faces, rotations, positions, velocities,
                    angular_velocities, heights, vertex_heights, use_field, tangential_weight,
-                   out_pose, out_face, out_weight, out_normal, out_velocity, out_moments):
+                   trailing_weight, out_pose, out_face, out_weight, out_normal, out_velocity,
+                   out_moments):
     """Leading, submerged faces of K poses, as compact rows (see the module docstring).
 
     Parameters
@@ -132,9 +133,12 @@ def _leading_faces(triangles, normals, areas, faces, rotations, positions, veloc
     use_field : bool
     tangential_weight : float
         Weight of faces with n . v = 0 up to rounding.
+    trailing_weight : float
+        Weight of faces with n . v < 0: 0 for a plate law (only leading faces carry force), 1
+        for a one-face law (``Backend.one_face``: every wetted face has its own traction).
     out_pose, out_face : (M,) int
     out_weight : (M,) float
-        Leading weight of the row (1, or ``tangential_weight``).
+        Weight of the row (1, ``tangential_weight`` or ``trailing_weight``).
     out_normal, out_velocity : (M, 3) float
     out_moments : (M, 8) float
         Output buffers, M >= K F.
@@ -214,7 +218,9 @@ def _leading_faces(triangles, normals, areas, faces, rotations, positions, veloc
             elif s > 0.0:
                 weight = 1.0
             else:
-                continue  # trailing face
+                weight = trailing_weight
+                if weight == 0.0:
+                    continue  # trailing face
             area = areas[f]
             if da > 0.0 and db > 0.0 and dc > 0.0:
                 # fully submerged (the common case): M0 = A R c, and R c is known
@@ -358,8 +364,9 @@ def _check_poses(rotations, positions, velocities, angular_velocities, tolerance
 @njit(cache=True, fastmath=False, nogil=True)
 def _scene_leading_faces(triangles, normals, areas, faces, face_offsets, corners, order,
                          rotations, positions, velocities, angular_velocities, heights,
-                         no_field, tangential_weight, rotation_tolerance, out_pose, out_face,
-                         out_weight, out_normal, out_velocity, out_moments, body_rows):
+                         no_field, tangential_weights, trailing_weights, rotation_tolerance,
+                         out_pose, out_face, out_weight, out_normal, out_velocity, out_moments,
+                         body_rows):
     """Leading, submerged faces of N environments of B bodies, in one call.
 
     Runs :func:`_leading_faces` on each body (its slice of the concatenated face arrays and its
@@ -387,7 +394,8 @@ def _scene_leading_faces(triangles, normals, areas, faces, face_offsets, corners
         Flat free-surface height per environment.
     no_field : (1, 1) float
         Placeholder for the unused vertex heights of :func:`_leading_faces`.
-    tangential_weight : float
+    tangential_weights, trailing_weights : (B,) float
+        Each body's weights of tangential and trailing faces (:func:`_leading_faces`).
     rotation_tolerance : float
         Of :func:`_check_poses`, which runs first.
     out_pose, out_face, out_weight, out_normal, out_velocity, out_moments
@@ -426,7 +434,8 @@ def _scene_leading_faces(triangles, normals, areas, faces, face_offsets, corners
         count = _leading_faces(
             triangles[f0:f1], normals[f0:f1], areas[f0:f1], faces[f0:f1], rotations[:, b],
             positions[:, b], velocities[:, b], angular_velocities[:, b], heights, no_field,
-            False, tangential_weight, out_pose[m:], out_face[m:], out_weight[m:],
+            False, tangential_weights[b], trailing_weights[b], out_pose[m:], out_face[m:],
+            out_weight[m:],
             out_normal[m:], out_velocity[m:], out_moments[m:])
         for j in range(m, m + count):
             out_pose[j] = out_pose[j] * n_bodies + b

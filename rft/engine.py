@@ -58,7 +58,7 @@ class Wrench:
         Depth of each face centroid below the (linearised) surface (m); negative above it.
     weight : (K, F) float or None
         Leading weight: 1 leading, ``tangential_weight`` tangential, 0 trailing, dry, still or
-        occluded.
+        occluded (a one-face backend: 1 on every wetted, moving face that is not occluded).
     leading : (K, F) bool or None
         ``weight > 0``: the faces that carry force.
     occluded : (K, F) bool or None
@@ -136,6 +136,8 @@ def wrench(body: Body, backend: Backend, *, position, rotation=None, velocity,
         Weight of faces moving along their own plane (``|n . v| <= 1e-9 |v|``). 0.5 keeps the
         force continuous as a body turns through the tangential orientation (the two faces of a
         thin plate dragged edgewise make one plate); 1.0 reproduces ``n . v >= 0``; 0.0 is strict.
+        Not used with a one-face backend (``backend.one_face``): then every wetted, moving face,
+        trailing ones included, counts with weight 1 (:class:`rft.Backend`).
     quaternion : (4,) or (K, 4) float, optional
         The rotation as quaternions in **(w, x, y, z)** order, scalar first (trimesh, MuJoCo,
         ``rft force --quaternion``; scipy's ``as_quat()`` is (x, y, z, w): pass the Rotation as
@@ -157,7 +159,7 @@ def wrench(body: Body, backend: Backend, *, position, rotation=None, velocity,
         non-finite values.
     """
     _check_types(body, backend)
-    tangential_weight = _check_weight(tangential_weight)
+    weights = face_weights(backend, _check_weight(tangential_weight))
     ray_engine = _ray_engine(occlusion)
     rotation = _rotation_or_quaternion(rotation, quaternion)
     poses = _Poses(position, rotation, velocity, angular_velocity, surface)
@@ -173,7 +175,7 @@ def wrench(body: Body, backend: Backend, *, position, rotation=None, velocity,
         buffers = _Buffers(min(per_chunk, last - first) * n_faces)
         for start in range(first, last, per_chunk):
             stop = min(start + per_chunk, last)
-            chunk = _leading_rows(body, poses, start, stop, tangential_weight, buffers)
+            chunk = _leading_rows(body, poses, start, stop, weights, buffers)
             if ray_engine is not None:
                 chunk = _drop_occluded(body, poses, start, chunk, ray_engine, collected)
             if chunk.size == 0:
@@ -219,6 +221,12 @@ def _check_weight(tangential_weight) -> float:
     if not 0.0 <= weight <= 1.0:  # also rejects NaN
         raise ValueError(f"tangential_weight must be in [0, 1], got {tangential_weight!r}")
     return weight
+
+
+def face_weights(backend, tangential_weight) -> tuple[float, float]:
+    """(tangential, trailing) face weights for ``backend``: a plate law leads (``(w, 0)``), a
+    one-face law (``backend.one_face``) acts on every wetted face (``(1, 1)``)."""
+    return (1.0, 1.0) if getattr(backend, "one_face", False) else (tangential_weight, 0.0)
 
 
 def _ray_engine(occlusion):
@@ -356,8 +364,8 @@ class _Rows:
 _EMPTY_FIELD = np.zeros((1, 1))
 
 
-def _leading_rows(body, poses, start, stop, tangential_weight, buffers) -> _Rows:
-    """Run the leading-face kernel on poses start:stop."""
+def _leading_rows(body, poses, start, stop, weights, buffers) -> _Rows:
+    """Run the leading-face kernel on poses start:stop (``weights``: :func:`face_weights`)."""
     if poses.height_field is not None:
         field, use_field = poses.vertex_heights(body, start, stop), True
     else:
@@ -367,7 +375,7 @@ def _leading_rows(body, poses, start, stop, tangential_weight, buffers) -> _Rows
         body.triangles, body.normals, body.areas, body.faces,
         poses.rotation[start:stop], poses.position[start:stop], poses.velocity[start:stop],
         poses.angular_velocity[start:stop], poses.heights[start:stop], field, use_field,
-        tangential_weight, b.pose, b.face, b.weight, b.normal, b.velocity, b.moments)
+        weights[0], weights[1], b.pose, b.face, b.weight, b.normal, b.velocity, b.moments)
     return _Rows(b.pose[:m], b.face[:m], b.weight[:m], b.normal[:m], b.velocity[:m],
                  b.moments[:m])
 

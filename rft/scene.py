@@ -31,7 +31,7 @@ from rft.backends import get_backend
 from rft.backends.base import Backend
 from rft.body import Body
 from rft.engine import (
-    CHUNK_FACES, ORTHONORMAL_TOL, Wrench, _Buffers, _call_backend, _check_weight)
+    CHUNK_FACES, ORTHONORMAL_TOL, Wrench, _Buffers, _call_backend, _check_weight, face_weights)
 
 __all__ = ["Scene"]
 
@@ -91,6 +91,9 @@ class Scene:
         self.names, self.bodies = _named_bodies(bodies)
         self.backends = _per_body_backends(backend, self.names)
         self.tangential_weight = _check_weight(tangential_weight)
+        weights = np.array([face_weights(law, self.tangential_weight) for law in self.backends])
+        self._tangential_weights = np.ascontiguousarray(weights[:, 0])
+        self._trailing_weights = np.ascontiguousarray(weights[:, 1])
         if _surface.is_height_field(surface):
             self.surface, self._height = surface, None
         else:
@@ -231,7 +234,8 @@ class Scene:
         _, code, bad = _kernels._scene_leading_faces(
             self._triangles, self._normals, self._areas, self._faces, self._face_offsets,
             self._corners, self._order, rotation, position, velocity, angular_velocity,
-            heights, _NO_FIELD, self.tangential_weight, ORTHONORMAL_TOL, b.pose, b.face,
+            heights, _NO_FIELD, self._tangential_weights, self._trailing_weights,
+            ORTHONORMAL_TOL, b.pose, b.face,
             b.weight, b.normal, b.velocity, b.moments, body_rows)
         if code != _kernels.POSE_OK:
             self._raise_bad_pose(code, bad, first_env, rotation, position, velocity,

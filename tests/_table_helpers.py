@@ -29,6 +29,24 @@ def li_table(path, step=5.0, zeta=ZETA, settings=None):
     return beta, gamma, values
 
 
+def one_face_table(path, upper, lower, step=5.0, settings=None):
+    """Write a complete one-face table (rft.backends.table) of the laws ``upper`` and ``lower``
+    ((nb, ng, 2) on the grid of ``step`` deg); returns (beta, gamma)."""
+    from dataclasses import replace
+
+    from rft.backends.table import FACE_LAW, LOWER_ALPHA, ONE_FACE
+    from rft.tables.schema import read_table, save_table
+
+    beta, gamma = angle_grid(step, step)
+    write_table(path, beta, gamma, upper, medium=MEDIUM,
+                settings=settings if settings is not None else {"source": "tests"},
+                case_function="tests one-face law")
+    table = read_table(path)
+    save_table(replace(table, attrs=dict(table.attrs, **{FACE_LAW: ONE_FACE}),
+                       extra={LOWER_ALPHA: np.asarray(lower, float)}), path, overwrite=True)
+    return beta, gamma
+
+
 def leading_elements(m, rng):
     """(m, 3) unit normals and (m, 3) velocities with n . v > 0, with the special cases mixed in:
     downward and upward normals, horizontal normals, vertical velocities, in-plane elements."""

@@ -80,7 +80,8 @@ def naive_wrench(body, backend, position, rotation=None, velocity=(0, 0, 0),
     """Force and torque of one pose, face by face.
 
     Same meaning of every argument as ``rft.wrench`` (one pose only; ``surface`` a float or a
-    height field, linearised over each face).
+    height field, linearised over each face). A one-face backend (``backend.one_face``) acts
+    on every wetted, moving face with weight 1.
 
     Returns
     -------
@@ -105,7 +106,9 @@ def naive_wrench(body, backend, position, rotation=None, velocity=(0, 0, 0),
         if speed == 0:
             continue
         s = normal @ face_velocity
-        if abs(s) <= TANGENTIAL_RTOL * speed:
+        if getattr(backend, "one_face", False):
+            weight = 1.0
+        elif abs(s) <= TANGENTIAL_RTOL * speed:
             weight = tangential_weight
         elif s > 0:
             weight = 1.0

@@ -27,7 +27,17 @@ class Backend:
     ``has_surface_traction = True`` so that the engine knows to call it.
 
     The engine calls the backend only on leading elements: ``n . v >= 0`` (up to the tangential
-    tolerance) and ``|v| > 0``. Inputs are float64, C-contiguous.
+    tolerance) and ``|v| > 0``, unless the backend sets ``one_face = True``. Inputs are float64,
+    C-contiguous.
+
+    Plate laws and one-face laws: a resistive force plot measured on a plate (every law of the
+    literature) is the force of both its faces, so the engine gives it to a body's leading
+    faces only, and halves it on faces moving exactly along themselves (``tangential_weight``).
+    A one-face law (``one_face = True``) is the traction on one face with grains on its side
+    only, defined for trailing faces too (a table of this project's solver split by face,
+    :mod:`rft.backends.table`): the engine calls it on every wetted, moving face with weight 1,
+    so a closed body gets one traction per surface element and a thin plate the sum of its two
+    faces.
 
     Attributes
     ----------
@@ -43,6 +53,8 @@ class Backend:
         Units of :meth:`alpha` (always ``"N/m^3"`` for the built-ins).
     has_surface_traction : bool
         Whether :meth:`surface_traction` returns a non-zero depth-independent term.
+    one_face : bool
+        Whether :meth:`alpha` is a one-face law (see above); False for plate laws.
     """
 
     name = "base"
@@ -51,6 +63,7 @@ class Backend:
     medium = "unspecified"
     units = "N/m^3"
     has_surface_traction = False
+    one_face = False
 
     def alpha(self, normals: np.ndarray, velocities: np.ndarray) -> np.ndarray:
         """Depth-proportional traction of leading elements.

@@ -23,6 +23,17 @@ A table obeys the mirror symmetry at gamma = +-pi/2 only if it was made to
 (:func:`rft.tables.symmetry.symmetrize`); then a mirror-symmetric body moving almost straight
 down gets a force that tends to the straight-down one.
 
+**One-face tables.** A plate's table holds the force of both its faces; a body's surface element
+has grains on one side only. A one-face table (root attribute ``face_law = "one face"``) holds
+the two faces apart: ``alpha`` is the law of the *upper* face of the plate at (beta, gamma), the
+face with outward normal (-sin beta, cos beta) in the (r, z) plane (``n_z >= 0``: the face whose
+own beta by the four-case rule is beta), and the extra dataset ``lower_alpha`` that of the
+*lower* face, normal (sin beta, -cos beta). Each is continuous in (beta, gamma) (a law split
+into "leading" and "trailing" faces would jump where the motion turns tangential). The
+backend then sets ``one_face``: the engine calls it on every wetted, moving face, trailing
+ones included, with weight 1 (:class:`rft.Backend`), and an element takes the upper law when
+``n_z >= 0``, the lower one otherwise. The plate's law is the sum of the two (:meth:`rfp`).
+
 Interpolation (``method``): ``"linear"`` is bilinear in each grid cell; ``"cubic"`` is the
 tensor-product cubic spline (not-a-knot ends, scipy's default) evaluated as bicubic patches
 (de Boor's construction: node derivatives from 1-d splines), so it is C2 and exact at the grid
@@ -42,9 +53,15 @@ from rft.backends._blocks import (
     evaluate)
 from rft.backends.base import Backend
 
-__all__ = ["TableBackend", "METHODS"]
+__all__ = ["TableBackend", "METHODS", "FACE_LAW", "ONE_FACE", "LOWER_ALPHA", "LOWER_STDERR"]
 
 METHODS = ("linear", "cubic")
+# A one-face table (``attrs[FACE_LAW] == ONE_FACE``) holds the upper faces' law in ``alpha`` and
+# the lower faces' in the extra datasets below (module docstring).
+FACE_LAW = "face_law"
+ONE_FACE = "one face"
+LOWER_ALPHA = "lower_alpha"
+LOWER_STDERR = "lower_stderr"
 # The engine's kernel flags; nogil so that callers may run lookups from several threads.
 _FLAGS = dict(KERNEL_FLAGS, nogil=True)
 _HALF_PI = 0.5 * math.pi
@@ -191,6 +208,14 @@ def _rfp_cubic(beta, gamma, b_axis, g_axis, b_inv, g_inv, coefficients, out):
 
 
 @njit(**_FLAGS, inline="always")
+def _face(nz, n_laws):
+    """Which law of a stack of ``n_laws`` an element with normal z-component ``nz`` takes: 0
+    for a plate law (one law) or an upper face (``nz >= 0``) of a one-face table, 1 for a lower
+    face."""
+    return 1 if n_laws > 1 and nz < 0.0 else 0
+
+
+@njit(**_FLAGS, inline="always")
 def _angles_block(buf):
     """Pass 1 over a block (branch-free, SIMD): r_hat into rows OX, OY, beta and gamma over the
     normal's rows NX, NY (each read before it is overwritten), and 1.0 in row VX for an element
@@ -221,10 +246,10 @@ def _alpha_linear(normals, velocities, b_axis, g_axis, b_inv, g_inv, values, out
         _load_block(normals, velocities, start, count, buf)
         bad |= _angles_block(buf)
         for j in range(count):  # pass 2: table gathers
-            ax, az = _linear_at(buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv, values)
+            law = values[_face(buf[NZ, j], values.shape[0])]
+            ax, az = _linear_at(buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv, law)
             if buf[VX, j] != 0.0:  # on beta's sign cut: the mean of b and -b
-                mx, mz = _linear_at(-buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv,
-                                    values)
+                mx, mz = _linear_at(-buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv, law)
                 ax, az = 0.5 * (ax + mx), 0.5 * (az + mz)
             buf[OX, j] *= -ax  # Li's convention: -alpha_x r_hat + alpha_z z_hat
             buf[OY, j] *= -ax
@@ -243,11 +268,10 @@ def _alpha_cubic(normals, velocities, b_axis, g_axis, b_inv, g_inv, coefficients
         _load_block(normals, velocities, start, count, buf)
         bad |= _angles_block(buf)
         for j in range(count):
-            ax, az = _cubic_at(buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv,
-                               coefficients)
+            law = coefficients[_face(buf[NZ, j], coefficients.shape[0])]
+            ax, az = _cubic_at(buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv, law)
             if buf[VX, j] != 0.0:  # on beta's sign cut: the mean of b and -b
-                mx, mz = _cubic_at(-buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv,
-                                   coefficients)
+                mx, mz = _cubic_at(-buf[NX, j], buf[NY, j], b_axis, g_axis, b_inv, g_inv, law)
                 ax, az = 0.5 * (ax + mx), 0.5 * (az + mz)
             buf[OX, j] *= -ax
             buf[OY, j] *= -ax
@@ -295,6 +319,25 @@ def bicubic_coefficients(beta, gamma, values):
             block = source[ib:beta.size - 1 + ib, ig:gamma.size - 1 + ig]
             g[..., p, q] = block * hb ** db * hg ** dg  # derivatives in cell coordinates
     return np.einsum("pr,...rs,qs->...pq", _HERMITE, g, _HERMITE)
+
+
+FACES = ("upper", "lower")
+
+
+def _is_one_face(table) -> bool:
+    """Whether ``table`` is a one-face table, checked: its lower law must match ``alpha``."""
+    from rft.tables.schema import DONE, TableError
+
+    if table.attrs.get(FACE_LAW) != ONE_FACE:
+        return False
+    lower = table.extra.get(LOWER_ALPHA)
+    if lower is None or np.shape(lower) != table.alpha.shape:
+        raise TableError(f"{table.path}: a one-face table needs a {LOWER_ALPHA!r} dataset of "
+                         f"shape {table.alpha.shape}, got "
+                         f"{'none' if lower is None else np.shape(lower)}")
+    if not np.isfinite(np.asarray(lower)[table.status == DONE]).all():
+        raise TableError(f"{table.path}: {LOWER_ALPHA!r} has NaN or inf at done cases")
+    return True
 
 
 def _inverse_step(axis):
@@ -369,15 +412,17 @@ class TableBackend(Backend):
                              f"{self._path} has {table.counts['pending']} pending and "
                              f"{table.counts['failed']} failed cases; use method='linear'")
         self.table = table
+        self.one_face = _is_one_face(table)
         self._complete = table.complete  # checked once: alpha() is a hot path
         self.medium = (f"mu_c = {table.medium['mu_c']:g}, rho_c = {table.medium['rho_c']:g} "
                        f"kg/m^3 (table {table.path})")
         self._beta = np.ascontiguousarray(table.beta)
         self._gamma = np.ascontiguousarray(table.gamma)
         self._inv = (_inverse_step(self._beta), _inverse_step(self._gamma))
-        values = np.ascontiguousarray(table.alpha)
-        self._data = (bicubic_coefficients(self._beta, self._gamma, values)
-                      if method == "cubic" else values)
+        laws = [table.alpha] + ([table.extra[LOWER_ALPHA]] if self.one_face else [])
+        self._data = np.ascontiguousarray(np.stack(
+            [bicubic_coefficients(self._beta, self._gamma, np.ascontiguousarray(law))
+             if method == "cubic" else law for law in laws]))
 
     def _args(self):
         return self._beta, self._gamma, self._inv[0], self._inv[1], self._data
@@ -422,7 +467,7 @@ class TableBackend(Backend):
                 f"{np.degrees(gamma[0]):.1f} deg); complete the table (rft tables generate ... "
                 f"--retry-failed) or keep those elements out of its pending cells")
 
-    def rfp(self, beta, gamma):
+    def rfp(self, beta, gamma, face=None):
         """The resistive force plot (alpha_x, alpha_z) at angles beta, gamma (radians).
 
         Parameters
@@ -430,6 +475,10 @@ class TableBackend(Backend):
         beta, gamma : array_like float
             Angles, broadcast together; any finite values (folded into the square by the
             symmetries of the module docstring).
+        face : {None, "upper", "lower"}
+            None: the plate's law (for a one-face table, the sum of its two faces). A face of a
+            one-face table: that face's law (beta then within [-pi/2, pi/2], where the faces
+            are named).
 
         Returns
         -------
@@ -439,10 +488,24 @@ class TableBackend(Backend):
         b, g = np.broadcast_arrays(np.asarray(beta, dtype=float), np.asarray(gamma, dtype=float))
         if not (np.all(np.isfinite(b)) and np.all(np.isfinite(g))):
             raise ValueError("table: beta and gamma must be finite")
-        out = np.empty((b.size, 2))
+        if face is None:
+            laws = range(self._data.shape[0])
+        elif face in FACES and self.one_face:
+            if np.abs(b).max(initial=0.0) > _HALF_PI + 1e-12:
+                raise ValueError("table: a face's law needs beta in [-pi/2, pi/2] (beta + pi "
+                                 "swaps the faces)")
+            laws = [FACES.index(face)]
+        else:
+            raise ValueError(f"table: face must be None or, for a one-face table, one of "
+                             f"{FACES}; got {face!r} ({'one-face' if self.one_face else 'plate'}"
+                             f" table {self._path})")
+        out = np.zeros((b.size, 2))
+        part = np.empty((b.size, 2))
         kernel = _rfp_cubic if self._method == "cubic" else _rfp_linear
-        kernel(np.ascontiguousarray(b).ravel(), np.ascontiguousarray(g).ravel(),
-                    *self._args(), out)
+        for law in laws:
+            kernel(np.ascontiguousarray(b).ravel(), np.ascontiguousarray(g).ravel(),
+                   *self._args()[:4], self._data[law], part)
+            out += part
         # [()] turns 0-d results into scalars, like numpy ufuncs do
         return out[:, 0].reshape(b.shape)[()], out[:, 1].reshape(b.shape)[()]
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from .errors import InputError
 from .material import GLASS_BEADS, Material
+from .faces import FaceSensor
 from .progress import track as track_progress
 from .regime import check_garden_hoe, check_rfp
 from .shapes import Plate
@@ -270,12 +271,14 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
                      contact_model=contact_model, start=start, contact_front=contact_front,
                      elastic_strain=elastic_strain)
     track_progress(sim, f"rfp beta={np.degrees(beta):.3g} gamma={np.degrees(gamma):.3g} deg")
+    faces = FaceSensor(sim, lead, length) if contact_model == "field" else None
     sim.settle()
     duration = D / speed + 0.5 * intruder.ramp_time
     sim.run(duration, record_every=10)
     wall = time.perf_counter() - t0
     mx, mz, sx, sz, moved, ax, az, sel = alpha_from_history(sim, (x0, z0), height, length, D,
                                                             window_start, n_batches, r_sign)
+    by_face = None if faces is None else faces.alpha((x0, z0), length, D, window_start, n_batches)
     m = sim.material
     meta = dict(length=length, depth=depth, thickness=thickness, cells_per_length=cells_per_length,
                 dx=dx, dt=sim.dt, speed=speed, travel=D, ramp_time=intruder.ramp_time,
@@ -287,7 +290,7 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
                 n_batches=n_batches, r_sign=r_sign, flip=sim.flip, cfl=cfl,
                 contact_blend=contact_blend, volume_smoothing=volume_smoothing,
                 contact_model=contact_model, start=start, contact_front=contact_front,
-                elastic_strain=elastic_strain, held_points=sim.held_points)
+                elastic_strain=elastic_strain, held_points=sim.held_points, faces=by_face)
     res = RFPResult(beta=float(beta), gamma=float(gamma), alpha_x=float(mx), alpha_z=float(mz),
                     stderr_x=float(sx), stderr_z=float(sz),
                     window=(float(moved[sel][0]), float(moved[sel][-1])),

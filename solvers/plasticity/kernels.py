@@ -594,12 +594,15 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
                  pos, angle, vel, omega, contact, mu_w, bound_radius,
                  prim_start, prim_count, prim_kind, prim_part, prim_vstart, prim_vcount,
                  prim_radius, prim_centre, verts, part_force, field_contact, grid1, box, front,
-                 reach, node_force):
+                 reach, node_force, field1_force):
     """Momentum to velocity, gravity, damping, intruder contact, bed walls.
 
     ``grid_p`` becomes the node velocity in place. ``part_force`` (n_parts, 2) is set to the force
     the grains exert on each intruder part: -sum m dv / dt over the nodes the part constrains;
-    ``node_force`` (nx, nz, 2) to each node's share of it (zero elsewhere).
+    ``node_force`` (nx, nz, 2) to each node's share of it (zero elsewhere), and
+    ``field1_force`` (nx, nz, 2) to the second field's part of that share (the material on the
+    far side of the body from the node; the rest is the node's own side's), which is how a
+    plate's force is split between its two faces.
 
     Walls: smooth symmetry planes at node columns ``i_lo``, ``i_hi`` and row ``j_lo``
     (:func:`_fold_walls`, :func:`_mirror_ghosts`).
@@ -619,6 +622,7 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
     n_int = pos.shape[0]
     part_force[:, :] = 0.0
     node_force[:, :, :] = 0.0
+    field1_force[:, :, :] = 0.0
     inv_dt = 1.0 / dt
     _fold_walls(grid_m, grid_p, i_lo, i_hi, j_lo)
     if field_contact:
@@ -674,7 +678,7 @@ def _grid_update(grid_m, grid_p, origin, dx, dt, gravity, damping, i_lo, i_hi, j
         _field_contact(grid_m, grid_p, grid1, box, front, reach, i_lo, i_hi, j_lo, origin, dx, dt,
                        gravity, damping, pos, angle, vel, omega, contact, mu_w, prim_start,
                        prim_count, prim_kind, prim_part, prim_vstart, prim_vcount, prim_radius,
-                       prim_centre, verts, part_force, node_force)
+                       prim_centre, verts, part_force, node_force, field1_force)
         _mirror_ghosts_field(grid1, i_lo, i_hi, j_lo, FIELD1_IS_X, FIELD1_IS_Z)
     _mirror_ghosts(grid_p, i_lo, i_hi, j_lo)
 
@@ -691,7 +695,7 @@ def _add_force(part_force, node_force, part, i, j, fx, fz):
 def _field_contact(grid_m, grid_v, grid1, box, front, reach, i_lo, i_hi, j_lo, origin, dx, dt, gravity, damping, pos, angle,
                    vel, omega, contact, mu_w, prim_start, prim_count, prim_kind, prim_part,
                    prim_vstart, prim_vcount, prim_radius, prim_centre, verts, part_force,
-                   node_force):
+                   node_force, field1_force):
     """Grid update of the second velocity field, where the grains meet the intruders.
 
     A node's second field holds the material that sees the node through a body (Nairn's
@@ -743,8 +747,11 @@ def _field_contact(grid_m, grid_v, grid1, box, front, reach, i_lo, i_hi, j_lo, o
                 nzo = c[6] / nn if nn > 0.0 else sz
                 cvx, cvz, touching = _contact_velocity(vx, vz, vbx, vbz, nxo, nzo, coulomb, mu_w[k])
                 if touching:
-                    _add_force(part_force, node_force, part, i, j, -share * m1 * (cvx - vx) * inv_dt,
-                               -share * m1 * (cvz - vz) * inv_dt)
+                    fx = -share * m1 * (cvx - vx) * inv_dt
+                    fz = -share * m1 * (cvz - vz) * inv_dt
+                    _add_force(part_force, node_force, part, i, j, fx, fz)
+                    field1_force[i, j, 0] += fx
+                    field1_force[i, j, 1] += fz
                 c[1] = cvx
                 c[2] = cvz
             # the grains' own field, if the node is within `front` cells in front of the surface

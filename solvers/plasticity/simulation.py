@@ -255,6 +255,7 @@ class Simulation:
         self.dlogJ = np.zeros(len(self.x))
         self.part_force = np.zeros((len(self.part_names), 2))
         self.node_force = np.zeros((self.nx, self.nz, 2))  # each node's share of part_force
+        self.field1_force = np.zeros((self.nx, self.nz, 2))  # its second field's part
         self._init_run_state()
 
     def _set_options(self, bed, material, intruders, gravity, start, pressure_scale,
@@ -481,7 +482,7 @@ class Simulation:
                        s["prim_kind"], s["prim_part"], s["prim_vstart"], s["prim_vcount"],
                        s["prim_radius"], s["prim_centre"], s["verts"], self.part_force,
                        self.contact_model == "field", self.grid1, self._box, self.contact_front,
-                       self._reach, self.node_force)
+                       self._reach, self.node_force, self.field1_force)
 
     def _g2p(self):
         K._g2p(self.x, self.v, self.C, self.mass, self.dlogJ, self.grid_v, self._grid_v_star,
