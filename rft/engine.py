@@ -381,11 +381,21 @@ def _leading_rows(body, poses, start, stop, weights, buffers) -> _Rows:
 
 
 def _drop_occluded(body, poses, start, chunk, ray_engine, collected) -> _Rows:
-    """Remove rows whose ray along the velocity hits the body; remember them for details."""
+    """Remove rows whose ray along the velocity hits the body; remember them for details.
+
+    Only faces that lead (or move along themselves) are tested: a trailing face (a one-face
+    law's) looks into its own body along the velocity, and its grains are behind it.
+    """
     from rft.occlusion import shadowed
 
-    hidden = shadowed(body, chunk.face, poses.rotation[start + chunk.pose], chunk.velocity,
-                      engine=ray_engine)
+    # leading or tangential (the kernel's test): every row of a plate law
+    facing = np.einsum("ij,ij->i", chunk.normal, chunk.velocity) >= (
+        -_kernels.TANGENTIAL_RTOL * np.linalg.norm(chunk.velocity, axis=1))
+    hidden = np.zeros(chunk.size, dtype=bool)
+    if facing.any():
+        rows = np.flatnonzero(facing)
+        hidden[rows] = shadowed(body, chunk.face[rows], poses.rotation[start + chunk.pose[rows]],
+                                chunk.velocity[rows], engine=ray_engine)
     if collected is not None and hidden.any():
         collected.occluded.append((chunk.pose[hidden] + start, chunk.face[hidden].copy()))
     return chunk.select(~hidden)

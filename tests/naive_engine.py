@@ -124,7 +124,7 @@ def naive_wrench(body, backend, position, rotation=None, velocity=(0, 0, 0),
         points, point_depths = clip_polygon(rel, depths)
         if len(points) < 3:
             continue
-        if occlusion:
+        if occlusion and s >= -TANGENTIAL_RTOL * speed:  # trailing faces are never shadowed
             direction = R.T @ face_velocity
             direction /= np.linalg.norm(direction)
             origin = body.centroids[f] + body.origin + ray_offset * body.scale * body.normals[f]

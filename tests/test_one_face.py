@@ -130,6 +130,29 @@ def test_the_engine_integrates_every_face_of_a_one_face_law(tables, name):
     assert np.abs(details.face_force[trailing]).sum() > 0.05 * np.abs(details.force).sum()
 
 
+def test_occlusion_shadows_leading_faces_only(tables):
+    """A trailing face looks into its own body along the velocity: it is never occluded, so a
+    convex body's force does not change with occlusion on; a concave one (an L of two boxes)
+    loses its shadowed leading faces only, as the face-by-face oracle says."""
+    backend = rft.get_backend("table", path=tables / "faces.h5")
+    v = np.array([0.01, 0.0, -0.004])
+    sphere = rft.Body(_bodies()["sphere"])
+    plain = rft.wrench(sphere, backend, position=(0, 0, -0.05), velocity=v)
+    shaded = rft.wrench(sphere, backend, position=(0, 0, -0.05), velocity=v, occlusion="numpy")
+    np.testing.assert_allclose(shaded.force, plain.force, rtol=1e-12)
+    with pytest.warns(UserWarning, match="watertight"):  # two touching boxes, not a union
+        ell = rft.Body(trimesh.util.concatenate([
+            trimesh.creation.box(extents=(0.04, 0.02, 0.01)),
+            trimesh.creation.box(extents=(0.01, 0.02, 0.03),
+                                 transform=trimesh.transformations.translation_matrix(
+                                     (0.015, 0.0, 0.02)))]))
+    got = rft.wrench(ell, backend, position=(0, 0, -0.08), velocity=v, occlusion="numpy",
+                     details=True)
+    force, _, _ = naive_wrench(ell, backend, (0, 0, -0.08), velocity=v, occlusion=True)
+    np.testing.assert_allclose(got.force, force, rtol=0, atol=1e-9 * np.abs(force).max())
+    assert got.occluded.any()
+
+
 def test_a_thin_plate_gets_the_plate_law_from_halves_of_it(tables):
     """Upper and lower laws each half the plate table: a thin plate (a closed 0.1 mm box) gets
     from the one-face table the force the plate table gives its leading face, in every
