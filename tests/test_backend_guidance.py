@@ -32,12 +32,12 @@ def test_rft_backends_prints_the_guidance(capsys):
 
 
 def test_table_against_rft3d_ratios_quoted_are_measured():
-    """The table's guidance quotes 0.54, 0.70 and 2.0 for a thin 5 cm plate 5 cm deep."""
+    """The table's guidance quotes 0.49, 0.70 and 1.8 for a thin 5 cm plate 5 cm deep."""
     table = rft.get_backend("table", name="glass_beads_lp")
     rft3d = rft.get_backend("rft3d", mu=0.38, rho_c=1638.0)
     body = rft.Body(plate(0.05, 0.05, 0.001))
-    cases = {"0.54": (None, (0, 0, -0.01), 2), "0.70": (rotation_about_y(np.pi / 2), (0.01, 0, 0), 0),
-             "2.0": (None, (0.01, 0, 0), 0)}
+    cases = {"0.49": (None, (0, 0, -0.01), 2), "0.70": (rotation_about_y(np.pi / 2), (0.01, 0, 0), 0),
+             "1.8": (None, (0.01, 0, 0), 0)}
     for quoted, (rotation, velocity, axis) in cases.items():
         forces = [rft.wrench(body, law, position=(0, 0, -0.05), rotation=rotation,
                              velocity=velocity).force[axis] for law in (table, rft3d)]

@@ -387,9 +387,9 @@ class TableBackend(Backend):
         "shipped: glass_beads_lp (mu_c 0.38, rho_c 1638 kg/m^3). When: plane problems, media "
         "without measured RFPs, and results consistent with the project's own solver and "
         "checker. It is not rft3d: for the same glass beads, on a thin 5 cm square plate 5 cm "
-        "deep, it gives 0.54 of rft3d's force pushed down flat (alpha_z(0, 90) 0.20 against "
-        "0.38 N/cm^3), 0.70 pushed sideways standing and 2.0 times dragged flat; the cause is "
-        "not settled (plane strain against 3D, the table's grid error of about +18 %, rft3d's "
+        "deep, it gives 0.49 of rft3d's force pushed down flat (alpha_z(0, 90) 0.18 against "
+        "0.38 N/cm^3), 0.70 pushed sideways standing and 1.8 times dragged flat; the cause is "
+        "not settled (plane strain against 3D, the table's grid and time-step errors, rft3d's "
         "unchecked coefficients). 3D elements as in li2013.")
     description = "alpha interpolated in an HDF5 RFP table from the plasticity solver"
 
