@@ -381,7 +381,7 @@ def _summary(t: RFPTable) -> str:
     lines.append("  settings    " + (", ".join(f"{k}={v}" for k, v in t.settings.items())
                                      or "(none)"))
     for key in ("case_function", "rft_version", "git_commit", "created", "modified",
-                "symmetrized"):
+                "symmetrized", "face_law"):  # face_law: a one-face table (rft.backends.table)
         if key in t.attrs:
             lines.append(f"  {key:11s} {t.attrs[key]}")
     if "symmetry_max_asymmetry" in t.attrs:  # rft.tables.symmetry.symmetrize
