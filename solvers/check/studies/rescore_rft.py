@@ -85,8 +85,11 @@ def main(argv=None):
     parser.add_argument("results", help="results.json of a checker run, or its cases.jsonl")
     parser.add_argument("--table", required=True, help="RFP table for the new RFT predictions")
     parser.add_argument("--report", required=True, help="folder for the new report")
+    parser.add_argument("--allow-incomplete", action="store_true",
+                        help="accept a table with pending cases (a lookup that needs one fails)")
     args = parser.parse_args(argv)
-    sections, notes = rescore(args.results, rft.get_backend("table", path=args.table))
+    sections, notes = rescore(args.results, rft.get_backend("table", path=args.table,
+                                                           allow_incomplete=args.allow_incomplete))
     notes = (f"RFT rescored with table `{args.table}` (direct simulations from "
              f"`{args.results}`). Original run: {notes}")
     paths = write_report(sections, args.report, notes=notes)

@@ -32,10 +32,11 @@ import numpy as np
 LENGTH, DEPTH = 0.0381, 0.0762  # the shipped table's plate (tables/README.md)
 
 
-def _grid(step):
+def _grid(step, gammas=None):
     angles = np.arange(-90.0, 90.0 + 1e-9, step)
+    gammas = angles if gammas is None else gammas
     # beta = -90 and +90 deg are the same plate: run +90 only and copy it when writing tables
-    return [(b, g) for b in angles if b > -90.0 + 1e-9 for g in angles]
+    return [(b, float(g)) for b in angles if b > -90.0 + 1e-9 for g in gammas]
 
 
 def _run(beta, gamma, cells, preset):
@@ -55,9 +56,9 @@ def _done(journal):
     return {(r["beta"], r["gamma"]): r for r in rows}
 
 
-def run(step, journal, workers, cells, preset):
+def run(step, journal, workers, cells, preset, gammas=None):
     journal.parent.mkdir(parents=True, exist_ok=True)
-    todo = [c for c in _grid(step) if c not in _done(journal)]
+    todo = [c for c in _grid(step, gammas) if c not in _done(journal)]
     print(f"{len(todo)} cases to run", flush=True)
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(_run, b, g, cells, preset) for b, g in todo]
@@ -82,17 +83,19 @@ def _upper_is_leading(beta, gamma, simulated_beta):
     return float(lead @ np.array([-np.sin(b), np.cos(b)])) > 0.0
 
 
-def write_table(step, journal, path):
+def write_table(step, journal, path, gammas=None):
     """The one-face table of the journal's cases (grid of ``step`` deg, complete): ``alpha`` the
     plate's upper face, ``lower_alpha`` its lower face (rft.backends.table), and the plate's
     own alpha kept as ``plate_alpha``."""
     from dataclasses import replace
 
     from rft.backends.table import FACE_LAW, LOWER_ALPHA, LOWER_STDERR, ONE_FACE
-    from rft.tables.schema import angle_grid, read_table, save_table, write_table as write
+    from rft.tables.schema import PENDING, angle_grid, read_table, save_table, write_table as write
 
     rows = _done(journal)
     beta, gamma = angle_grid(step, step)
+    if gammas is not None:  # a few columns only (the schema's gamma axis spans [-90, 90] deg)
+        gamma = np.radians(sorted({-90.0, 90.0, *gammas}))
     shape = (beta.size, gamma.size, 2)
     upper, lower, upper_err, lower_err, plate, plate_err = (np.zeros(shape) for _ in range(6))
     wall = np.zeros(shape[:2])
@@ -101,8 +104,8 @@ def write_table(step, journal, path):
         for j, g in enumerate(np.degrees(gamma).round(9)):
             simulated = 90.0 if b <= -90.0 else float(b)  # -90 deg: the same plate as +90
             row = rows.get((simulated, float(g)))
-            if row is None:
-                missing.append((b, g))
+            if row is None:  # left pending (NaN) in the table
+                missing.append((i, j))
                 continue
             lead, trail = (np.array(row["faces"][k]) for k in ("leading", "trailing"))
             up, down = (lead, trail) if _upper_is_leading(b, g, simulated) else (trail, lead)
@@ -110,8 +113,10 @@ def write_table(step, journal, path):
             lower[i, j], lower_err[i, j] = down[:2], down[2:]
             plate[i, j], plate_err[i, j] = row["alpha"], row["stderr"]
             wall[i, j] = row["wall_time"]
-    if missing:
-        raise SystemExit(f"{len(missing)} cases not in {journal} yet, e.g. {missing[:3]}")
+    todo = np.isin(np.arange(beta.size * gamma.size).reshape(beta.size, gamma.size),
+                   [i * gamma.size + j for i, j in missing])
+    if todo.all():
+        raise SystemExit(f"no case of the {step} deg grid is in {journal}")
     any_row = next(iter(rows.values()))
     settings = dict(preset=any_row["preset"], cells_per_length=any_row["cells"], length=LENGTH,
                     depth=DEPTH, thickness=0.0, contact_model="field")
@@ -120,11 +125,15 @@ def write_table(step, journal, path):
           case_function="solvers.plasticity.studies.face_table", overwrite=True)
     table = read_table(path)
     attrs = dict(table.attrs, **{FACE_LAW: ONE_FACE})
-    save_table(replace(table, attrs=attrs, extra={LOWER_ALPHA: lower, LOWER_STDERR: lower_err,
-                                                  "plate_alpha": plate,
-                                                  "plate_stderr": plate_err}),
+    status = np.where(todo, PENDING, table.status).astype(table.status.dtype)
+    for values in (upper, upper_err, lower, lower_err, plate, plate_err):
+        values[todo] = np.nan
+    save_table(replace(table, alpha=upper, stderr=upper_err, status=status,
+                       extra={LOWER_ALPHA: lower, LOWER_STDERR: lower_err, "plate_alpha": plate,
+                              "plate_stderr": plate_err}, attrs=attrs),
                path, overwrite=True)
-    print(f"wrote {path}: one-face table, {beta.size} x {gamma.size} cases")
+    print(f"wrote {path}: one-face table, {beta.size} x {gamma.size} cases, "
+          f"{int(todo.sum())} pending")
 
 
 def main(argv=None):
@@ -134,12 +143,16 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cells", type=int, default=None, help="cells per plate length")
     ap.add_argument("--preset", default="production")
+    ap.add_argument("--gammas", default=None,
+                    help="run only these gamma columns (deg, comma-separated)")
     ap.add_argument("--table", default=None, help="write the one-face table TABLE.h5 and stop")
     a = ap.parse_args(argv)
     if a.table:
-        write_table(a.step, a.journal, a.table)
+        gammas = None if a.gammas is None else [float(g) for g in a.gammas.split(",")]
+        write_table(a.step, a.journal, a.table, gammas)
     else:
-        run(a.step, a.journal, a.workers, a.cells, a.preset)
+        gammas = None if a.gammas is None else [float(g) for g in a.gammas.split(",")]
+        run(a.step, a.journal, a.workers, a.cells, a.preset, gammas)
 
 
 if __name__ == "__main__":
