@@ -48,3 +48,14 @@ def test_the_node_contact_has_no_faces_to_tell_apart():
         class Sim:
             contact_model = "node"
         FaceSensor(Sim(), (0.0, 1.0), 0.04)
+
+
+def test_a_plate_pulled_up_loses_the_support_of_its_lower_face():
+    """Pulled straight up, the plate's lower face leaves the grains under it: its force falls
+    from the geostatic rho_c g depth L to (almost) nothing, so its alpha_z is -rho_c g, which
+    no fitted number enters (measured at 12 cells: -0.083 zeta = -rho_c g within 0.1 %)."""
+    r = rfp(0.0, np.radians(-90.0), **TINY)
+    trail = r.metadata["faces"]["trailing"]
+    rho_g = 1638.0 * 9.81  # GLASS_BEADS
+    assert trail[1] == pytest.approx(-rho_g, rel=0.1)
+    assert r.alpha_z < trail[1]  # the upper face adds the weight it lifts
