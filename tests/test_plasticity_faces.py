@@ -57,5 +57,5 @@ def test_a_plate_pulled_up_loses_the_support_of_its_lower_face():
     r = rfp(0.0, np.radians(-90.0), **TINY)
     trail = r.metadata["faces"]["trailing"]
     rho_g = 1638.0 * 9.81  # GLASS_BEADS
-    assert trail[1] == pytest.approx(-rho_g, rel=0.1)
+    assert trail[1] == pytest.approx(-rho_g, rel=0.03)  # 4 cells: 0.6 %
     assert r.alpha_z < trail[1]  # the upper face adds the weight it lifts
