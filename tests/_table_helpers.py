@@ -65,3 +65,27 @@ def alpha_reference(normals, velocities, rfp):
     mx, mz = rfp(-beta, gamma)
     ax, az = np.where(cut, 0.5 * (ax + mx), ax), np.where(cut, 0.5 * (az + mz), az)
     return -ax[:, None] * r_hat + az[:, None] * z_hat
+
+
+def rft3d_values(beta, gamma, psi, medium=MEDIUM):
+    """(nb, ng, np, 3) alpha of the 3D-RFT law on the plate's leading face
+    (:func:`solvers.sweep.synthetic.rft3d_case`) on the grid beta x gamma x psi."""
+    from solvers.sweep.synthetic import rft3d_case
+
+    out = np.empty((len(beta), len(gamma), len(psi), 3))
+    for i, j, k in np.ndindex(*out.shape[:3]):
+        out[i, j, k] = rft3d_case(beta[i], gamma[j], psi[k], **medium)["alpha"]
+    return out
+
+
+def rft3d_table(path, step=45.0, psi_step=45.0, settings=None):
+    """Write a complete 3D table of the 3D-RFT plate law; returns (beta, gamma, psi, values)."""
+    from rft.tables.schema import psi_grid
+
+    beta, gamma = angle_grid(step, step)
+    psi = psi_grid(psi_step)
+    values = rft3d_values(beta, gamma, psi)
+    write_table(path, beta, gamma, values, medium=MEDIUM, psi=psi,
+                settings=settings if settings is not None else {"source": "rft3d plate"},
+                case_function="tests rft3d plate law")
+    return beta, gamma, psi, values

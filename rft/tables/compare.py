@@ -206,10 +206,11 @@ def compare_with_li(table, *, sign_tolerance: float = 0.02) -> LiComparison:
     """
     from rft.backends.li2013 import rfp as li_rfp
     from rft.tables.plot import reference_scale
-    from rft.tables.schema import DONE, RFPTable, read_table
+    from rft.tables.schema import DONE, RFPTable, read_table, require_2d
 
     if not isinstance(table, RFPTable):
         table = read_table(table)
+    require_2d(table, "the comparison with Li's fit")
     done = table.status == DONE
     if not done.any():
         raise ValueError("the table has no done cases to compare")

@@ -123,10 +123,11 @@ def fit_fourier(table) -> FourierFit:
     ValueError
         Fewer than 5 done cases, or done cases that do not determine the coefficients.
     """
-    from rft.tables.schema import DONE, RFPTable, read_table
+    from rft.tables.schema import DONE, RFPTable, read_table, require_2d
 
     if not isinstance(table, RFPTable):
         table = read_table(table)
+    require_2d(table, "the Li-form fit")
     b, g = np.meshgrid(table.beta, table.gamma, indexing="ij")
     done = table.status == DONE
     if np.count_nonzero(done) < len(Z_TERMS):

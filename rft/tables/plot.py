@@ -69,10 +69,11 @@ def plot_table(table, out=None, *, dpi=150, title=None):
         raise ImportError("plotting tables needs matplotlib: pip install "
                           "'granular-rft[plot]'") from err
     from rft.backends.li2013 import rfp as li_rfp
-    from rft.tables.schema import DONE, RFPTable, read_table
+    from rft.tables.schema import DONE, RFPTable, read_table, require_2d
 
     if not isinstance(table, RFPTable):
         table = read_table(table)
+    require_2d(table, "the table maps")
     scale, how = reference_scale(table)
     b_deg, g_deg = np.degrees(table.beta), np.degrees(table.gamma)
     values = np.where((table.status == DONE)[..., None], table.alpha, np.nan) / N_PER_CM3

@@ -1,8 +1,9 @@
 """HDF5 layout of an RFP table: reading, writing, validation.
 
-One file holds alpha(beta, gamma) for one medium and one solver setting, on the Li 2013 square
-beta, gamma in [-pi/2, pi/2] (angles and local frame of ``docs/conventions.md``, as computed by
-:mod:`rft.angles`)::
+One file holds alpha(beta, gamma) -- or, for a 3D table, alpha(beta, gamma, psi) -- for one
+medium and one solver setting, on the Li 2013 square beta, gamma in [-pi/2, pi/2] (angles and
+local frame of ``docs/conventions.md``, as computed by :mod:`rft.angles`). A plane-strain (2D)
+table::
 
     /beta        (nb,)        float64  dimension scale, rad, strictly increasing
     /gamma       (ng,)        float64  dimension scale, rad, strictly increasing
@@ -15,13 +16,35 @@ beta, gamma in [-pi/2, pi/2] (angles and local frame of ``docs/conventions.md``,
     /attempts    (nb, ng)     int16    attempts so far
 
 The traction per unit depth on a leading element is ``-alpha_x r_hat + alpha_z z_hat``.
+
+A 3D table has one more angle axis, psi (the out-of-plane angle of the normal), and three
+components; every per-case dataset gains the psi axis after gamma::
+
+    /psi         (np,)            float64  dimension scale, rad, strictly increasing, from 0
+                                           (or -pi/2) to pi/2
+    /component   (3,)             str      "x", "y", "z"
+    /alpha       (nb, ng, np, 3)  float64  N/m^3, (alpha_x, alpha_y, alpha_z)
+    /stderr      (nb, ng, np, 3)  float64
+    /status, /error, /wall_time, /attempts   (nb, ng, np)
+
+with the traction per depth ``-alpha_x r_hat - alpha_y theta_hat + alpha_z z_hat`` (alpha_y is
+signed like alpha_x, as :func:`solvers.plasticity.case3d.rfp3d` measures it). Components last
+and one chunk per beta row, as in 2D, so that a case is one contiguous record and the 2D code
+paths (recording in place, checksums) carry over unchanged. A psi axis from 0 stores half the
+range: the mirror through the vertical plane of the motion gives
+``alpha(beta, gamma, -psi) = (alpha_x, -alpha_y, alpha_z)(beta, gamma, psi)``
+(:mod:`rft.tables.symmetry3d`, which also says which cases a generation job derives by symmetry
+instead of computing them: those are done with 0 attempts and NaN wall time). A file without a
+psi dataset is a 2D table, exactly as before; the psi axis is an addition to schema version 2,
+and code that predates it refuses a 3D file (its component axis is not "x", "z").
 Every dataset but ``component`` is stored in chunks of one beta row with HDF5's fletcher32
 checksum filter (schema version 2): flipped bytes are refused on reading. Version 1 files (no
 checksums) are still read; :func:`upgrade_table` rewrites one with checksums, values unchanged.
 
 Plausibility, checked on reading (:meth:`RFPTable.problems`): every done alpha is finite, at most
 :data:`PLAUSIBLE_RHO_G` rho_c g in size, and dissipative: the traction does no positive work,
-``t . v_hat = -alpha_x cos(gamma) - alpha_z sin(gamma) <= DISSIPATION_TOL max|alpha|`` (the
+``t . v_hat = -alpha_x cos(gamma) - alpha_z sin(gamma) <= DISSIPATION_TOL max|alpha|`` (alpha_y
+does none: theta_hat is perpendicular to the motion; the
 Li 2013 generic fit has at most -0.054 in its units; a table with its sign flipped fails
 everywhere).
 Root attributes: ``schema`` (= :data:`SCHEMA`), ``schema_version``, ``units``, the medium
@@ -63,8 +86,9 @@ import numpy as np
 
 __all__ = ["SCHEMA", "SCHEMA_VERSION", "PENDING", "DONE", "FAILED", "STATUS_NAMES",
            "PLAUSIBLE_RHO_G", "DISSIPATION_TOL", "TableError", "TableBusy", "RFPTable",
-           "TableWriter", "angle_grid", "create_table", "read_table", "write_table",
-           "save_table", "upgrade_table", "table_lock", "case_problem", "provenance"]
+           "TableWriter", "angle_grid", "psi_grid", "create_table", "read_table", "write_table",
+           "save_table", "upgrade_table", "table_lock", "case_problem", "provenance",
+           "require_2d"]
 
 SCHEMA = "granular-rft/rfp-table"
 SCHEMA_VERSION = 2
@@ -77,6 +101,8 @@ CONVENTION = "docs/conventions.md of granular-rft (rft.angles): beta, gamma, loc
 
 _DATASETS = ("beta", "gamma", "component", "alpha", "stderr", "status", "error", "wall_time",
              "attempts")
+_PER_CASE = ("alpha", "stderr", "status", "error", "wall_time", "attempts")
+COMPONENTS_2D, COMPONENTS_3D = ("x", "z"), ("x", "y", "z")
 _NUMERIC = ("beta", "gamma", "alpha", "stderr", "status", "wall_time", "attempts")
 # The largest plausible |alpha| in units of rho_c g. A plate's bearing pressure in a frictional
 # medium grows with mu_c (Terzaghi's N_q is 134 at 45 deg of friction); the 3D-RFT scale xi_n is
@@ -139,6 +165,25 @@ def angle_grid(beta_step: float, gamma_step: float) -> tuple[np.ndarray, np.ndar
     return axes[0], axes[1]
 
 
+def psi_grid(psi_step: float) -> np.ndarray:
+    """Uniform psi axis over [0, 90] deg for a 3D table, in radians.
+
+    Parameters
+    ----------
+    psi_step : float
+        Step in degrees; must divide 90.
+
+    Returns
+    -------
+    psi : (90 / psi_step + 1,) float
+    """
+    count = 90.0 / psi_step if psi_step > 0 else math.nan
+    if not (math.isfinite(count) and abs(count - round(count)) < 1e-9 and count >= 1):
+        raise ValueError(f"psi_step must be a positive number of degrees that divides 90, got "
+                         f"{psi_step!r}")
+    return np.deg2rad(np.linspace(0.0, 90.0, int(round(count)) + 1))
+
+
 def _canonical(settings: dict) -> str:
     """Settings as canonical JSON (sorted keys): what is stored and what is compared."""
     try:
@@ -152,6 +197,10 @@ def _canonical(settings: dict) -> str:
 class RFPTable:
     """An RFP table in memory.
 
+    Shapes are those of a 2D table; a 3D table (``psi`` not None) has the psi axis after gamma
+    and three components: alpha (nb, ng, np, 3), status (nb, ng, np) and so on (module
+    docstring). ``grid`` is (nb, ng) or (nb, ng, np) and indexes every per-case array.
+
     Attributes
     ----------
     beta : (nb,) float
@@ -159,7 +208,8 @@ class RFPTable:
     gamma : (ng,) float
         Motion angles (rad), strictly increasing.
     alpha : (nb, ng, 2) float
-        (alpha_x, alpha_z) in N/m^3; NaN where the case is not done.
+        (alpha_x, alpha_z) in N/m^3; NaN where the case is not done. 3D: (alpha_x, alpha_y,
+        alpha_z).
     stderr : (nb, ng, 2) float
         Standard errors (N/m^3); NaN where unknown.
     status : (nb, ng) int8
@@ -181,6 +231,9 @@ class RFPTable:
     extra : dict
         Further root datasets of the file by name (a derived table keeps its inputs there, e.g.
         ``raw_alpha`` of :func:`rft.tables.symmetry.symmetrize`); not part of the schema.
+    psi : (np,) float or None
+        Out-of-plane angles (rad) of a 3D table, strictly increasing from 0 (or -pi/2) to pi/2;
+        None for a 2D table.
     """
 
     beta: np.ndarray
@@ -196,11 +249,28 @@ class RFPTable:
     attrs: dict = field(default_factory=dict)
     path: str | None = None
     extra: dict = field(default_factory=dict)
+    psi: np.ndarray | None = None
 
     @property
-    def shape(self) -> tuple[int, int]:
-        """(nb, ng)."""
+    def shape(self) -> tuple[int, ...]:
+        """The grid: (nb, ng), or (nb, ng, np) for a 3D table."""
         return self.status.shape
+
+    @property
+    def is3d(self) -> bool:
+        """Whether the table has a psi axis (alpha_x, alpha_y, alpha_z of a 3D law)."""
+        return self.psi is not None
+
+    @property
+    def axes(self) -> tuple[tuple[str, np.ndarray], ...]:
+        """(name, axis) of each angle axis, in the order of the per-case arrays' axes."""
+        named = (("beta", self.beta), ("gamma", self.gamma))
+        return named + ((("psi", self.psi),) if self.is3d else ())
+
+    @property
+    def components(self) -> tuple[str, ...]:
+        """Names of alpha's last axis: ("x", "z"), or ("x", "y", "z") for a 3D table."""
+        return COMPONENTS_3D if self.is3d else COMPONENTS_2D
 
     @property
     def counts(self) -> dict:
@@ -237,15 +307,18 @@ class RFPTable:
 
 
 def _where(table: RFPTable, mask: np.ndarray, limit: int = 3) -> str:
-    """The first cases of ``mask`` as '(beta, gamma) deg' text."""
+    """The first cases of ``mask`` as '(beta, gamma[, psi]) deg' text."""
     cells = np.argwhere(mask)[:limit]
-    text = ", ".join(f"({math.degrees(table.beta[i]):.4g}, {math.degrees(table.gamma[j]):.4g})"
-                     for i, j in cells)
+    axes = [axis for _, axis in table.axes]
+    text = ", ".join("(" + ", ".join(f"{math.degrees(axis[k]):.4g}" for axis, k in
+                                     zip(axes, cell)) + ")" for cell in cells)
     more = int(np.count_nonzero(mask)) - len(cells)
     return text + (f" and {more} more" if more > 0 else "")
 
 
 def _axis_problems(name: str, axis: np.ndarray) -> list[str]:
+    if name == "psi":
+        return _psi_axis_problems(axis)
     if axis.ndim != 1 or axis.size < 2:
         return [f"{name} must be a 1-d axis of at least 2 angles, got shape {axis.shape}"]
     if not np.all(np.isfinite(axis)):
@@ -262,13 +335,38 @@ def _axis_problems(name: str, axis: np.ndarray) -> list[str]:
     return problems
 
 
+def _psi_axis_problems(axis: np.ndarray) -> list[str]:
+    """A psi axis runs from 0 (half the range, the mirror gives the rest) or -pi/2 to pi/2."""
+    if axis.ndim != 1 or axis.size < 2:
+        return [f"psi must be a 1-d axis of at least 2 angles, got shape {axis.shape}"]
+    if not np.all(np.isfinite(axis)):
+        return ["psi has non-finite angles"]
+    problems = []
+    if not np.all(np.diff(axis) > 0):
+        problems.append("psi is not strictly increasing")
+    starts = min(abs(axis[0]), abs(axis[0] + math.pi / 2)) <= ANGLE_TOL
+    if not (starts and abs(axis[-1] - math.pi / 2) <= ANGLE_TOL):
+        problems.append(f"psi covers [{math.degrees(axis[0]):.6g}, {math.degrees(axis[-1]):.6g}] "
+                        f"deg, expected [0, 90] or [-90, 90] deg (angles are in radians)")
+    return problems
+
+
+def _case_shapes(axes, n_components) -> dict:
+    """Expected shape of every per-case dataset, from the angle axes' lengths."""
+    grid = tuple(axes)
+    return {name: grid + ((n_components,) if name in ("alpha", "stderr") else ())
+            for name in _PER_CASE}
+
+
+def _dims_text(names, shape) -> str:
+    return "(" + ", ".join(list(names) + (["component"] if len(shape) > len(names) else [])) + ")"
+
+
 def _problems(t: RFPTable, require_complete: bool) -> list[str]:
-    problems = _axis_problems("beta", t.beta) + _axis_problems("gamma", t.gamma)
-    nb, ng = t.beta.size, t.gamma.size
-    shapes = {"alpha": (nb, ng, 2), "stderr": (nb, ng, 2), "status": (nb, ng),
-              "error": (nb, ng), "wall_time": (nb, ng), "attempts": (nb, ng)}
-    bad_shapes = [f"{k} has shape {getattr(t, k).shape}, expected {s} (beta, gamma"
-                  f"{', component' if len(s) == 3 else ''})"
+    problems = [p for name, axis in t.axes for p in _axis_problems(name, np.asarray(axis))]
+    names = [name for name, _ in t.axes]
+    shapes = _case_shapes([np.size(axis) for _, axis in t.axes], len(t.components))
+    bad_shapes = [f"{k} has shape {getattr(t, k).shape}, expected {s} {_dims_text(names, s)}"
                   for k, s in shapes.items() if getattr(t, k).shape != s]
     if bad_shapes:
         return problems + bad_shapes  # the checks below index by case
@@ -279,7 +377,7 @@ def _problems(t: RFPTable, require_complete: bool) -> list[str]:
     done, failed = t.status == DONE, t.status == FAILED
     not_finite = done & ~np.all(np.isfinite(t.alpha), axis=-1)
     if not_finite.any():
-        problems.append(f"done cases with NaN or infinite alpha at (beta, gamma) = "
+        problems.append(f"done cases with NaN or infinite alpha at ({', '.join(names)}) = "
                         f"{_where(t, not_finite)} deg")
     # A pending case may hold numbers: a job stopped between writing a case's alpha and its
     # status byte (written last, see the module docstring) leaves exactly that, and the reader
@@ -313,8 +411,9 @@ def _implausible(t: RFPTable, done: np.ndarray) -> list[str]:
                         f"{PLAUSIBLE_RHO_G * rho_g:.4g} N/m^3; largest {size[huge].max():.4g}) "
                         f"at {_where(t, huge)} deg: corrupt data or wrong units?")
         return problems  # the power test below would only repeat it
-    gamma = t.gamma[None, :]
-    power = -t.alpha[..., 0] * np.cos(gamma) - t.alpha[..., 1] * np.sin(gamma)
+    gamma = t.gamma[(None, slice(None)) + (None,) * (t.alpha.ndim - 3)]
+    # alpha_y (3D) does no work: theta_hat is perpendicular to the motion
+    power = -t.alpha[..., 0] * np.cos(gamma) - t.alpha[..., -1] * np.sin(gamma)
     gains = done & (power > DISSIPATION_TOL * size[done].max())
     if gains.any():
         problems.append(f"not dissipative: the traction does positive work (t . v_hat = "
@@ -324,15 +423,31 @@ def _implausible(t: RFPTable, done: np.ndarray) -> list[str]:
     return problems
 
 
-def case_problem(alpha, medium: dict) -> str | None:
-    """Why one case's (alpha_x, alpha_z) cannot be recorded as done, or None if it can.
+def require_2d(table: RFPTable, what: str) -> RFPTable:
+    """``table`` if it is a 2D table; a :class:`TableError` naming ``what`` for a 3D one.
 
-    The per-case part of the plausibility checks: finite and at most :data:`PLAUSIBLE_RHO_G`
+    For the tools written for alpha(beta, gamma) (fit to Li's form, maps, the comparison with
+    Li, the 2D symmetrisation), which would silently misread a psi axis.
+    """
+    if table.is3d:
+        where = f"{table.path}: " if table.path else ""
+        raise TableError(f"{where}{what} works on 2D tables alpha(beta, gamma); this is a 3D "
+                         f"table with a psi axis ({table.psi.size} angles)")
+    return table
+
+
+def case_problem(alpha, medium: dict, components: int = 2) -> str | None:
+    """Why one case's alpha cannot be recorded as done, or None if it can.
+
+    The per-case part of the plausibility checks: ``components`` finite numbers ((alpha_x,
+    alpha_z), or (alpha_x, alpha_y, alpha_z) for a 3D table), at most :data:`PLAUSIBLE_RHO_G`
     rho_c g. (Dissipation is judged over the whole table, against its largest |alpha|.)
     """
     alpha = np.asarray(alpha, dtype=float)
-    if alpha.shape != (2,) or not np.all(np.isfinite(alpha)):
-        return f"alpha {alpha.tolist()}, not a finite (alpha_x, alpha_z)"
+    if alpha.shape != (components,) or not np.all(np.isfinite(alpha)):
+        names = ", ".join(f"alpha_{c}" for c in (COMPONENTS_3D if components == 3
+                                                 else COMPONENTS_2D))
+        return f"alpha {alpha.tolist()}, not a finite ({names})"
     bound = PLAUSIBLE_RHO_G * float(medium["rho_c"]) * float(medium["g"])
     if np.max(np.abs(alpha)) > bound:
         return (f"an implausible alpha {alpha.tolist()} N/m^3 (above {PLAUSIBLE_RHO_G:g} "
@@ -354,23 +469,22 @@ def _completeness(t, problems, require_complete, done, failed):
 
 def _summary(t: RFPTable) -> str:
     counts = t.counts
-    nb, ng = t.shape
     lines = [f"RFP table {t.path or ''}".rstrip(),
              f"  schema      {t.attrs.get('schema')} v{t.attrs.get('schema_version')}, "
              + ("fletcher32 checksums" if t.attrs.get("schema_version", 0) >= 2 else
                 "no checksums (upgrade_table adds them)"),
              f"  medium      mu_c = {t.medium.get('mu_c')}, rho_c = {t.medium.get('rho_c')} "
              f"kg/m^3, g = {t.medium.get('g')} m/s^2",
-             f"  grid        beta {nb} x gamma {ng}: beta "
-             f"[{math.degrees(t.beta[0]):.4g}, {math.degrees(t.beta[-1]):.4g}] deg, "
-             f"gamma [{math.degrees(t.gamma[0]):.4g}, {math.degrees(t.gamma[-1]):.4g}] deg",
+             "  grid        " + " x ".join(f"{name} {axis.size}" for name, axis in t.axes)
+             + ": " + ", ".join(f"{name} [{math.degrees(axis[0]):.4g}, "
+                                f"{math.degrees(axis[-1]):.4g}] deg" for name, axis in t.axes),
              f"  cases       {counts['done']} done, {counts['failed']} failed, "
              f"{counts['pending']} pending of {t.status.size}"]
     done = t.status == DONE
     if done.any():
-        ax, az = t.alpha[..., 0][done], t.alpha[..., 1][done]
-        lines.append(f"  alpha_x     [{ax.min():.4g}, {ax.max():.4g}] N/m^3")
-        lines.append(f"  alpha_z     [{az.min():.4g}, {az.max():.4g}] N/m^3")
+        for c, name in enumerate(t.components):
+            values = t.alpha[..., c][done]
+            lines.append(f"  alpha_{name}     [{values.min():.4g}, {values.max():.4g}] N/m^3")
         rel = t.stderr[done] / np.maximum(np.abs(t.alpha[done]).max(), 1e-300)
         if np.isfinite(rel).any():
             lines.append(f"  stderr      up to {np.nanmax(rel):.3g} of max |alpha|")
@@ -378,6 +492,10 @@ def _summary(t: RFPTable) -> str:
         if np.isfinite(wall).any():
             lines.append(f"  wall time   {np.nansum(wall):.4g} s in all, "
                          f"{np.nanmean(wall):.4g} s a case")
+        derived = done & (t.attempts == 0)
+        if t.is3d and derived.any():
+            lines.append(f"  symmetry    {int(derived.sum())} done cases derived by symmetry "
+                         f"(0 attempts), {int((done & ~derived).sum())} computed")
     lines.append("  settings    " + (", ".join(f"{k}={v}" for k, v in t.settings.items())
                                      or "(none)"))
     for key in ("case_function", "rft_version", "git_commit", "created", "modified",
@@ -388,9 +506,10 @@ def _summary(t: RFPTable) -> str:
         lines.append(f"  asymmetry   largest {t.attrs['symmetry_max_asymmetry']:.3g} standard "
                      f"errors before, {t.attrs.get('symmetry_max_asymmetry_at', '')}")
     failed = np.argwhere(t.status == FAILED)
-    for i, j in failed[:5]:
-        lines.append(f"  failed at ({math.degrees(t.beta[i]):.4g}, "
-                     f"{math.degrees(t.gamma[j]):.4g}) deg: {t.error[i, j]}")
+    for cell in failed[:5]:
+        one = np.zeros(t.shape, dtype=bool)
+        one[tuple(cell)] = True
+        lines.append(f"  failed at {_where(t, one)} deg: {t.error[tuple(cell)]}")
     if len(failed) > 5:
         lines.append(f"  ... and {len(failed) - 5} more failed cases")
     problems = t.problems()
@@ -443,7 +562,7 @@ def table_lock(path):
 
 
 def create_table(path, beta, gamma, *, medium: dict, settings: dict, case_function: str = "",
-                 attrs: dict | None = None, overwrite: bool = False) -> None:
+                 attrs: dict | None = None, overwrite: bool = False, psi=None) -> None:
     """Create a table file with every case pending.
 
     Parameters
@@ -454,6 +573,9 @@ def create_table(path, beta, gamma, *, medium: dict, settings: dict, case_functi
         Plate angles (rad), strictly increasing, covering [-pi/2, pi/2].
     gamma : (ng,) float
         Motion angles (rad), likewise.
+    psi : (np,) float, optional
+        Out-of-plane angles (rad) of a 3D table, strictly increasing from 0 (or -pi/2) to
+        pi/2; None (default) makes a 2D table.
     medium : dict
         ``mu_c``, ``rho_c`` (kg/m^3), ``g`` (m/s^2).
     settings : dict
@@ -466,7 +588,10 @@ def create_table(path, beta, gamma, *, medium: dict, settings: dict, case_functi
         Replace an existing file; otherwise an existing file is an error.
     """
     beta, gamma = np.asarray(beta, dtype=float), np.asarray(gamma, dtype=float)
+    psi = None if psi is None else np.asarray(psi, dtype=float)
     problems = _axis_problems("beta", beta) + _axis_problems("gamma", gamma)
+    if psi is not None:
+        problems += _axis_problems("psi", psi)
     if problems:
         raise ValueError("; ".join(problems))
     settings_json = _canonical(settings)
@@ -474,7 +599,8 @@ def create_table(path, beta, gamma, *, medium: dict, settings: dict, case_functi
     if path.exists() and not overwrite:
         raise FileExistsError(f"{path} exists (pass overwrite=True to replace it)")
     with _replaced_when_done(path) as partial:
-        _write_new(partial, beta, gamma, medium, settings_json, settings, case_function, attrs)
+        _write_new(partial, beta, gamma, medium, settings_json, settings, case_function, attrs,
+                   psi)
 
 
 @contextlib.contextmanager
@@ -489,41 +615,50 @@ def _replaced_when_done(path: Path):
         partial.unlink(missing_ok=True)
 
 
-def _write_new(path, beta, gamma, medium, settings_json, settings, case_function, attrs):
+def _write_new(path, beta, gamma, medium, settings_json, settings, case_function, attrs,
+               psi=None):
     import h5py
 
-    nb, ng = beta.size, gamma.size
+    grid = (beta.size, gamma.size) + (() if psi is None else (psi.size,))
+    components = COMPONENTS_2D if psi is None else COMPONENTS_3D
     with h5py.File(path, "w") as f:
         scales = []
         for name, axis, text in (("beta", beta, "plate angle (attack angle)"),
-                                 ("gamma", gamma, "motion angle (intrusion angle)")):
+                                 ("gamma", gamma, "motion angle (intrusion angle)"),
+                                 ("psi", psi, "out-of-plane angle of the normal")):
+            if axis is None:
+                continue
             d = _checked(f, name, axis)
             d.make_scale(name)
             d.attrs.update(units="rad", long_name=text, convention=CONVENTION)
             scales.append(d)
-        comp = f.create_dataset("component", data=np.array(["x", "z"], dtype=h5py.string_dtype()))
+        comp = f.create_dataset("component", data=np.array(components,
+                                                           dtype=h5py.string_dtype()))
         comp.make_scale("component")
-        comp.attrs["long_name"] = "traction per depth = -alpha_x r_hat + alpha_z z_hat"
+        comp.attrs["long_name"] = ("traction per depth = -alpha_x r_hat + alpha_z z_hat"
+                                   if psi is None else "traction per depth = -alpha_x r_hat "
+                                   "- alpha_y theta_hat + alpha_z z_hat")
         scales.append(comp)
         # Every dataset written in full now, so that recording a case later never allocates.
+        shape = grid + (len(components),)
         for name, data, unit, text in (
-                ("alpha", np.full((nb, ng, 2), np.nan), "N/m^3", "resistive force plot"),
-                ("stderr", np.full((nb, ng, 2), np.nan), "N/m^3",
+                ("alpha", np.full(shape, np.nan), "N/m^3", "resistive force plot"),
+                ("stderr", np.full(shape, np.nan), "N/m^3",
                  "standard error of the steady mean")):
             d = _checked(f, name, data)
             d.attrs.update(units=unit, long_name=text)
             _attach(d, scales)
-        status = _checked(f, "status", np.zeros((nb, ng), dtype="i1"))
+        status = _checked(f, "status", np.zeros(grid, dtype="i1"))
         status.attrs.update(flag_values=np.array([PENDING, DONE, FAILED], dtype="i1"),
                             flag_meanings="pending done failed", long_name="case status")
-        error = _checked(f, "error", np.zeros((nb, ng), dtype=f"S{ERROR_LENGTH}"))
+        error = _checked(f, "error", np.zeros(grid, dtype=f"S{ERROR_LENGTH}"))
         error.attrs.update(long_name="error message of a failed case (UTF-8)")
-        wall = _checked(f, "wall_time", np.full((nb, ng), np.nan))
+        wall = _checked(f, "wall_time", np.full(grid, np.nan))
         wall.attrs.update(units="s", long_name="wall time of the last attempt")
-        attempts = _checked(f, "attempts", np.zeros((nb, ng), dtype="i2"))
+        attempts = _checked(f, "attempts", np.zeros(grid, dtype="i2"))
         attempts.attrs.update(long_name="attempts so far")
         for d in (status, error, wall, attempts):
-            _attach(d, scales[:2])
+            _attach(d, scales[:len(grid)])
         stamp = _now()
         f.attrs.update(schema=SCHEMA, schema_version=SCHEMA_VERSION, units="N/m^3",
                        title="granular RFT resistive force plot table",
@@ -540,7 +675,7 @@ def _write_new(path, beta, gamma, medium, settings_json, settings, case_function
 
 def write_table(path, beta, gamma, alpha, *, medium: dict, settings: dict,
                 stderr=None, wall_time=None, case_function: str = "",
-                overwrite: bool = False) -> None:
+                overwrite: bool = False, psi=None) -> None:
     """Write a complete table from arrays (every case done).
 
     Parameters
@@ -551,23 +686,29 @@ def write_table(path, beta, gamma, alpha, *, medium: dict, settings: dict,
     gamma : (ng,) float
         Axes (rad), as in :func:`create_table`.
     alpha : (nb, ng, 2) float
-        (alpha_x, alpha_z) in N/m^3, finite.
+        (alpha_x, alpha_z) in N/m^3, finite; (nb, ng, np, 3) (alpha_x, alpha_y, alpha_z) with
+        ``psi``.
     medium, settings, case_function, overwrite
         As in :func:`create_table`.
     stderr : (nb, ng, 2) float, optional
     wall_time : (nb, ng) float, optional
+        Shaped like alpha and the grid.
+    psi : (np,) float, optional
+        The psi axis of a 3D table (:func:`create_table`).
     """
     import h5py
 
     alpha = np.asarray(alpha, dtype=float)
-    shape = (np.size(beta), np.size(gamma), 2)
+    names = ("beta", "gamma") + (() if psi is None else ("psi",))
+    shape = tuple(np.size(a) for a in (beta, gamma, psi) if a is not None) \
+        + (2 if psi is None else 3,)
     if alpha.shape != shape:
-        raise ValueError(f"alpha must have shape {shape} (beta, gamma, component), "
+        raise ValueError(f"alpha must have shape {shape} {_dims_text(names, shape)}, "
                          f"got {alpha.shape}")
     if not np.all(np.isfinite(alpha)):
         raise ValueError("alpha must be finite: a table written complete has every case done")
     create_table(path, beta, gamma, medium=medium, settings=settings,
-                 case_function=case_function, overwrite=overwrite)
+                 case_function=case_function, overwrite=overwrite, psi=psi)
     with h5py.File(path, "r+") as f:
         f["alpha"][...] = alpha
         if stderr is not None:
@@ -628,7 +769,7 @@ def save_table(table: RFPTable, path, *, overwrite: bool = False) -> None:
     Every case keeps its status; the root attributes are ``table.attrs`` (so a derived table
     keeps the provenance of the job that computed it) with ``schema_version`` the current one
     and ``modified`` now; each dataset of ``table.extra`` is written beside the schema's own,
-    checksummed, with the angle axes attached when its shape starts with (nb, ng). The file is
+    checksummed, with the angle axes attached when its shape starts with the grid's. The file is
     written under a temporary name and renamed when complete, holding :func:`table_lock`.
 
     Parameters
@@ -651,7 +792,7 @@ def save_table(table: RFPTable, path, *, overwrite: bool = False) -> None:
 
     table.validate()
     path = Path(path)
-    reserved = [name for name in table.extra if name in _DATASETS]
+    reserved = [name for name in table.extra if name in _DATASETS + ("psi",)]
     if reserved:
         raise ValueError(f"extra datasets may not take the schema's names: {reserved}")
     with table_lock(path):
@@ -661,18 +802,18 @@ def save_table(table: RFPTable, path, *, overwrite: bool = False) -> None:
         with _replaced_when_done(path) as partial:
             _write_new(partial, table.beta, table.gamma, table.medium,
                        _canonical(table.settings), table.settings,
-                       str(table.attrs.get("case_function", "")), None)
+                       str(table.attrs.get("case_function", "")), None, table.psi)
             with h5py.File(partial, "r+") as f:
                 for name in ("alpha", "stderr", "status", "wall_time", "attempts"):
                     f[name][...] = getattr(table, name)
                 f["error"][...] = np.array([str(e).encode("utf-8", "replace")[:ERROR_LENGTH]
                                             for e in table.error.ravel()],
                                            dtype=f"S{ERROR_LENGTH}").reshape(table.shape)
-                scales = [f["beta"], f["gamma"], f["component"]]
+                scales = [f[name] for name, _ in table.axes] + [f["component"]]
                 for name, values in table.extra.items():
                     values = np.asarray(values)
                     d = _checked(f, name, values)
-                    if values.shape[:2] == table.shape:
+                    if values.shape[:len(table.shape)] == table.shape:
                         _attach(d, scales[:values.ndim])
                 f.attrs.update(attrs)
                 f.attrs.update(schema_version=SCHEMA_VERSION, modified=_now())
@@ -687,6 +828,9 @@ class TableWriter:
         with TableWriter(path) as w:
             w.done(i, j, alpha=(ax, az), stderr=(sx, sz), wall_time=12.3)
             w.failed(k, l, error="ValueError: ...", wall_time=0.5)
+
+    A case of a 3D table has three indices (beta, gamma, psi) and three components:
+    ``w.done(i, j, k, alpha=(ax, ay, az), ...)``.
 
     Parameters
     ----------
@@ -706,6 +850,8 @@ class TableWriter:
         self._alpha, self._stderr = self._file["alpha"], self._file["stderr"]
         self._status, self._error = self._file["status"], self._file["error"]
         self._wall, self._attempts = self._file["wall_time"], self._file["attempts"]
+        self.grid = self._status.shape  # (nb, ng) or (nb, ng, np)
+        self.components = self._alpha.shape[-1]
 
     def __enter__(self):
         return self
@@ -720,16 +866,24 @@ class TableWriter:
             self._file.attrs[key] = value
         self._sync()
 
-    def _record(self, i, j, alpha, stderr, status, error, wall_time):
+    def _index(self, index):
+        if len(index) != len(self.grid) or not all(0 <= k < n for k, n in zip(index, self.grid)):
+            raise IndexError(f"{self.path}: a case index needs {len(self.grid)} indices within "
+                             f"the grid {self.grid}, got {tuple(index)}")
+        return tuple(int(k) for k in index)
+
+    def _record(self, index, alpha, stderr, status, error, wall_time, attempt=True):
         # Numbers synced first, the status after them: a kill between the two leaves the case
         # pending, never half done (HDF5 flushes its chunks in no promised order).
-        self._alpha[i, j] = alpha
-        self._stderr[i, j] = stderr
-        self._error[i, j] = error.encode("utf-8", "replace")[:ERROR_LENGTH]
-        self._wall[i, j] = wall_time
-        self._attempts[i, j] = int(self._attempts[i, j]) + 1
+        index = self._index(index)
+        self._alpha[index] = alpha
+        self._stderr[index] = stderr
+        self._error[index] = error.encode("utf-8", "replace")[:ERROR_LENGTH]
+        self._wall[index] = wall_time
+        if attempt:  # a case derived by symmetry keeps 0 attempts
+            self._attempts[index] = int(self._attempts[index]) + 1
         self._sync()
-        self._status[i, j] = status
+        self._status[index] = status
         self._sync()
 
     def _sync(self):
@@ -740,28 +894,40 @@ class TableWriter:
         except (OSError, TypeError, ValueError):
             pass  # a driver without a plain file descriptor: the flush still happened
 
-    def done(self, i: int, j: int, *, alpha, stderr=(math.nan, math.nan),
-             wall_time: float = math.nan) -> None:
-        """Record case (beta[i], gamma[j]) as done.
+    def done(self, *index: int, alpha, stderr=None, wall_time: float = math.nan,
+             derived: bool = False) -> None:
+        """Record case ``index`` -- (i, j) of (beta[i], gamma[j]), or (i, j, k) with psi[k] in a
+        3D table -- as done.
 
         Parameters
         ----------
         alpha : (2,) float
-            (alpha_x, alpha_z) in N/m^3; must be finite.
+            (alpha_x, alpha_z) in N/m^3, or (alpha_x, alpha_y, alpha_z) in a 3D table; finite.
         stderr : (2,) float
-            Standard errors, N/m^3 (NaN if unknown).
+            Standard errors, N/m^3 (NaN if unknown, the default).
         wall_time : float
             Seconds.
+        derived : bool
+            The case was not computed but derived from another by a symmetry of the law: its
+            attempts stay 0.
         """
         alpha = np.asarray(alpha, dtype=float)
-        if alpha.shape != (2,) or not np.all(np.isfinite(alpha)):
-            raise ValueError(f"a done case needs a finite (alpha_x, alpha_z), got {alpha}")
-        self._record(i, j, alpha, np.asarray(stderr, dtype=float), DONE, "", wall_time)
+        if alpha.shape != (self.components,) or not np.all(np.isfinite(alpha)):
+            raise ValueError(f"a done case needs {self.components} finite alpha components "
+                             f"({', '.join(COMPONENTS_3D if self.components == 3 else COMPONENTS_2D)}), "
+                             f"got {alpha}")
+        stderr = np.full(self.components, np.nan) if stderr is None else \
+            np.asarray(stderr, dtype=float)
+        if stderr.shape != alpha.shape:
+            raise ValueError(f"stderr must have shape {alpha.shape}, got {stderr.shape}")
+        self._record(index, alpha, stderr, DONE, "", wall_time, attempt=not derived)
 
-    def failed(self, i: int, j: int, *, error: str, wall_time: float = math.nan) -> None:
-        """Record case (beta[i], gamma[j]) as failed with its error message (alpha stays NaN)."""
-        nan2 = np.full(2, np.nan)
-        self._record(i, j, nan2, nan2, FAILED, error or "failed (no message)", wall_time)
+    def failed(self, *index: int, error: str, wall_time: float = math.nan,
+               derived: bool = False) -> None:
+        """Record case ``index`` as failed with its error message (alpha stays NaN)."""
+        nan = np.full(self.components, np.nan)
+        self._record(index, nan, nan, FAILED, error or "failed (no message)", wall_time,
+                     attempt=not derived)
 
     def close(self) -> None:
         if self._file.id.valid:
@@ -859,16 +1025,21 @@ def _structure_problems(f) -> list[str]:
             out.append(f"dataset {name} holds {f[name].dtype} values, expected numbers")
     if f["error"].dtype.kind not in "SOU":
         out.append(f"dataset error holds {f['error'].dtype} values, expected strings")
-    nb, ng = f["beta"].shape[:1] or (0,), f["gamma"].shape[:1] or (0,)
-    for name, ndim in (("beta", 1), ("gamma", 1)):
-        if f[name].ndim != ndim:
+    import h5py
+
+    has_psi = isinstance(f.get("psi"), h5py.Dataset)
+    names = ("beta", "gamma") + (("psi",) if has_psi else ())
+    if has_psi and f["psi"].dtype.kind not in "fiu":
+        out.append(f"dataset psi holds {f['psi'].dtype} values, expected numbers")
+    for name in names:
+        if f[name].ndim != 1:
             out.append(f"dataset {name} has shape {f[name].shape}, expected a 1-d axis")
-    expected = {"alpha": (*nb, *ng, 2), "stderr": (*nb, *ng, 2), "status": (*nb, *ng),
-                "error": (*nb, *ng), "wall_time": (*nb, *ng), "attempts": (*nb, *ng)}
+    grid = [f[name].shape[0] if f[name].ndim else 0 for name in names]
+    expected = _case_shapes(grid, 3 if has_psi else 2)
     for name, shape in expected.items():
         if f[name].shape != shape:
-            out.append(f"dataset {name} has shape {f[name].shape}, expected {shape} (beta, "
-                       f"gamma{', component' if len(shape) == 3 else ''})")
+            out.append(f"dataset {name} has shape {f[name].shape}, expected {shape} "
+                       f"{_dims_text(names, shape)}")
     return out
 
 
@@ -902,9 +1073,13 @@ def _read_open(f, path) -> RFPTable:
     # with NaN alpha).
     data = {"status": f["status"][()]}
     data.update({name: f[name][()] for name in _DATASETS if name not in ("status", "component")})
+    psi = np.asarray(f["psi"][()], float) if isinstance(f.get("psi"), h5py.Dataset) else None
     component = [_decode(c) for c in f["component"][()]]
-    if component != ["x", "z"]:
-        raise TableError(f"{path}: component axis is {component}, expected ['x', 'z']")
+    expected = list(COMPONENTS_2D if psi is None else COMPONENTS_3D)
+    if component != expected:
+        kind = "a 2D table (no psi axis)" if psi is None else "a 3D table (with a psi axis)"
+        raise TableError(f"{path}: component axis is {component}, expected {expected} for "
+                         f"{kind}")
     error = np.vectorize(_decode, otypes=[object])(data["error"]) if data["error"].size else \
         np.empty(data["error"].shape, dtype=object)
     status = np.asarray(data["status"])
@@ -912,10 +1087,10 @@ def _read_open(f, path) -> RFPTable:
     # An interrupted recording leaves numbers in a pending case: not confirmed, so not data.
     alpha[status == PENDING], stderr[status == PENDING] = np.nan, np.nan
     extra = {name: f[name][()] for name in f
-             if name not in _DATASETS and isinstance(f[name], h5py.Dataset)}
+             if name not in _DATASETS + ("psi",) and isinstance(f[name], h5py.Dataset)}
     return RFPTable(beta=np.asarray(data["beta"], float), gamma=np.asarray(data["gamma"], float),
                     alpha=alpha, stderr=stderr, status=status, error=error,
                     wall_time=np.asarray(data["wall_time"], float),
                     attempts=np.asarray(data["attempts"]),
                     medium={k: attrs[k] for k in ("mu_c", "rho_c", "g")},
-                    settings=settings, attrs=attrs, path=str(path), extra=extra)
+                    settings=settings, attrs=attrs, path=str(path), extra=extra, psi=psi)

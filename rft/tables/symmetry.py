@@ -245,10 +245,11 @@ def symmetrize(table):
     """
     from dataclasses import replace
 
-    from rft.tables.schema import DONE, RFPTable, _now, provenance, read_table
+    from rft.tables.schema import DONE, RFPTable, _now, provenance, read_table, require_2d
 
     if not isinstance(table, RFPTable):
         table = read_table(table)
+    require_2d(table, "symmetrize (2D orbits)")
     if "symmetrized" in table.attrs or any(name in table.extra for name in RAW_DATASETS):
         where = f"{table.path}: " if table.path else ""
         raise ValueError(f"{where}the table is symmetrised already (its measured values are in "
