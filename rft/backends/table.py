@@ -23,6 +23,18 @@ A table obeys the mirror symmetry at gamma = +-pi/2 only if it was made to
 (:func:`rft.tables.symmetry.symmetrize`); then a mirror-symmetric body moving almost straight
 down gets a force that tends to the straight-down one.
 
+A 3D table (one with a psi axis, :mod:`rft.tables.schema`) holds (alpha_x, alpha_y, alpha_z)
+over (beta, gamma, psi), and the backend returns the full 3D traction
+``-alpha_x r_hat - alpha_y theta_hat + alpha_z z_hat`` with psi from :mod:`rft.angles`, like
+``rft3d``. Its interpolation is trilinear. A table whose psi axis starts at 0 stores half the
+range, and elements with psi < 0 are mapped by the mirror in the vertical plane of the motion,
+``alpha(beta, gamma, -psi) = (alpha_x, -alpha_y, alpha_z)(beta, gamma, psi)``
+(:mod:`rft.tables.symmetry3d`, S1). An element on beta's sign cut (``n_r = 0``, where psi =
++-pi/2 and the other side is (-beta, -psi)) gets the mean of the two, which a table made by
+``rft tables generate`` holds equal (S2). Angles given to :meth:`rfp` directly are folded by
+:func:`rft.tables.symmetry3d.fold_angles` (beta modulo pi, psi modulo pi with beta -> -beta,
+gamma beyond +-pi/2 by the half-turn about z).
+
 Interpolation (``method``): ``"linear"`` is bilinear in each grid cell; ``"cubic"`` is the
 tensor-product cubic spline (not-a-knot ends, scipy's default) evaluated as bicubic patches
 (de Boor's construction: node derivatives from 1-d splines), so it is C2 and exact at the grid
@@ -256,6 +268,114 @@ def _alpha_cubic(normals, velocities, b_axis, g_axis, b_inv, g_inv, coefficients
     return bad
 
 
+# ------------------------------------------------------------------- 3D tables (psi axis)
+
+@njit(**_FLAGS, inline="always")
+def _fold3d(beta, gamma, psi):
+    """Any angles into the table's cube (rft.tables.symmetry3d.fold_angles); returns (beta,
+    gamma, psi, sign of alpha_x and alpha_y)."""
+    sign = 1.0
+    if gamma > _HALF_PI or gamma < -_HALF_PI:
+        gamma = _wrap(gamma, 2.0 * math.pi)
+        if gamma > _HALF_PI:  # the half-turn about z: (-beta, pi - gamma), x and y flip
+            beta, gamma, sign = -beta, math.pi - gamma, -1.0
+        elif gamma < -_HALF_PI:
+            beta, gamma, sign = -beta, -math.pi - gamma, -1.0
+    if psi > _HALF_PI or psi < -_HALF_PI:
+        psi = _wrap(psi, 2.0 * math.pi)
+        if psi > _HALF_PI:  # psi + pi is the plate -beta at psi
+            beta, psi = -beta, psi - math.pi
+        elif psi < -_HALF_PI:
+            beta, psi = -beta, psi + math.pi
+    if beta > _HALF_PI or beta < -_HALF_PI:
+        beta = _wrap(beta, math.pi)
+    return beta, gamma, psi, sign
+
+
+@njit(**_FLAGS, inline="always")
+def _trilinear(beta, gamma, psi, b_axis, g_axis, p_axis, b_inv, g_inv, p_inv, half, values):
+    """(alpha_x, alpha_y, alpha_z) at angles in the cube; ``half``: the psi axis starts at 0
+    and psi < 0 is its mirror image (alpha_y flips)."""
+    flip = 1.0
+    if half and psi < 0.0:
+        psi, flip = -psi, -1.0
+    i, t = _cell(beta, b_axis, b_inv)
+    j, u = _cell(gamma, g_axis, g_inv)
+    k, w = _cell(psi, p_axis, p_inv)
+    out0 = 0.0
+    out1 = 0.0
+    out2 = 0.0
+    for di in range(2):
+        wi = t if di else 1.0 - t
+        for dj in range(2):
+            wij = wi * (u if dj else 1.0 - u)
+            for dk in range(2):
+                weight = wij * (w if dk else 1.0 - w)
+                out0 += weight * values[i + di, j + dj, k + dk, 0]
+                out1 += weight * values[i + di, j + dj, k + dk, 1]
+                out2 += weight * values[i + di, j + dj, k + dk, 2]
+    return out0, flip * out1, out2
+
+
+@njit(**_FLAGS)
+def _rfp_linear3d(beta, gamma, psi, b_axis, g_axis, p_axis, b_inv, g_inv, p_inv, half, values,
+                  out):
+    """(alpha_x, alpha_y, alpha_z) at angles beta[m], gamma[m], psi[m] into out[m]."""
+    for m in range(beta.shape[0]):
+        b, g, p, sign = _fold3d(beta[m], gamma[m], psi[m])
+        ax, ay, az = _trilinear(b, g, p, b_axis, g_axis, p_axis, b_inv, g_inv, p_inv, half,
+                                values)
+        out[m, 0] = sign * ax
+        out[m, 1] = sign * ay
+        out[m, 2] = az
+
+
+@njit(**_FLAGS, inline="always")
+def _angles_block3d(buf):
+    """Pass 1 of the 3D lookup: r_hat into rows OX, OY; beta, gamma, psi into rows NX, NY, NZ;
+    1.0 in row VX for an element on beta's sign cut. Returns whether any element is bad."""
+    bad = False
+    for j in range(buf.shape[1]):
+        nx, ny, nz, vx, vy, vz = buf[NX, j], buf[NY, j], buf[NZ, j], buf[VX, j], buf[VY, j], \
+            buf[VZ, j]
+        bad |= _is_bad(nx, ny, nz, vx, vy, vz)
+        rx, ry, cb, sb, cg, sg, cp, sp = _element_trig(nx, ny, nz, vx, vy, vz)
+        buf[OX, j] = rx
+        buf[OY, j] = ry
+        buf[NX, j] = _half_atan2(sb, cb)  # every cosine >= 0: angles in [-pi/2, pi/2]
+        buf[NY, j] = _half_atan2(sg, cg)
+        buf[NZ, j] = _half_atan2(sp, cp)
+        buf[VX, j] = 1.0 if _on_beta_cut(nx, ny, rx, ry) else 0.0
+    return bad
+
+
+@njit(**_FLAGS)
+def _alpha_linear3d(normals, velocities, b_axis, g_axis, p_axis, b_inv, g_inv, p_inv, half,
+                    values, out):
+    """World-frame alpha of every element from a 3D table; returns whether any is bad."""
+    buf = np.empty((N_ROWS, BLOCK))
+    bad = False
+    for start in range(0, normals.shape[0], BLOCK):
+        count = min(BLOCK, normals.shape[0] - start)
+        _load_block(normals, velocities, start, count, buf)
+        bad |= _angles_block3d(buf)
+        for j in range(count):
+            b, g, p = buf[NX, j], buf[NY, j], buf[NZ, j]
+            ax, ay, az = _trilinear(b, g, p, b_axis, g_axis, p_axis, b_inv, g_inv, p_inv, half,
+                                    values)
+            if buf[VX, j] != 0.0:  # on beta's sign cut: the other side is (-beta, -psi)
+                mx, my, mz = _trilinear(-b, g, -p, b_axis, g_axis, p_axis, b_inv, g_inv, p_inv,
+                                        half, values)
+                ax, ay, az = 0.5 * (ax + mx), 0.5 * (ay + my), 0.5 * (az + mz)
+            rx, ry = buf[OX, j], buf[OY, j]
+            # -alpha_x r_hat - alpha_y theta_hat + alpha_z z_hat, theta_hat = (-ry, rx, 0)
+            buf[OX, j] = -ax * rx + ay * ry
+            buf[OY, j] = -ax * ry - ay * rx
+            buf[OZ, j] = az
+        _store_block(buf, out, start, count)
+    return bad
+
+
 # ------------------------------------------------------------------------ set-up (numpy)
 
 def bicubic_coefficients(beta, gamma, values):
@@ -332,8 +452,10 @@ class TableBackend(Backend):
     Notes
     -----
     Leading elements map into the table's square by the symmetries of the module docstring.
-    Quasi-static and depth-proportional, like the solver runs that filled the table; 3D elements
-    are treated as in ``li2013`` (beta from the full normal, traction in the r-z plane).
+    Quasi-static and depth-proportional, like the solver runs that filled the table. With a 2D
+    table, 3D elements are treated as in ``li2013`` (beta from the full normal, traction in the
+    r-z plane); a 3D table (psi axis) gives the traction of its (beta, gamma, psi), alpha_theta
+    included, and takes ``method="linear"`` only (trilinear).
     """
 
     name = "table"
@@ -347,7 +469,9 @@ class TableBackend(Backend):
         "deep, it gives 0.54 of rft3d's force pushed down flat (alpha_z(0, 90) 0.20 against "
         "0.38 N/cm^3), 0.70 pushed sideways standing and 2.0 times dragged flat; the cause is "
         "not settled (plane strain against 3D, the table's grid error of about +18 %, rft3d's "
-        "unchecked coefficients). 3D elements as in li2013.")
+        "unchecked coefficients). 3D elements as in li2013. A 3D table (psi axis, made by "
+        "rft tables generate --psi-step with the 3D solver) gives the full 3D traction "
+        "alpha(beta, gamma, psi), like rft3d.")
     description = "alpha interpolated in an HDF5 RFP table from the plasticity solver"
 
     def __init__(self, path=None, *, name=None, method="linear", allow_incomplete=False):
@@ -368,6 +492,9 @@ class TableBackend(Backend):
             raise ValueError(f"table: cubic interpolation needs a complete table and "
                              f"{self._path} has {table.counts['pending']} pending and "
                              f"{table.counts['failed']} failed cases; use method='linear'")
+        if table.is3d and method != "linear":
+            raise ValueError(f"table: {self._path} is a 3D table (psi axis); its interpolation "
+                             f"is trilinear: use method='linear'")
         self.table = table
         self._complete = table.complete  # checked once: alpha() is a hot path
         self.medium = (f"mu_c = {table.medium['mu_c']:g}, rho_c = {table.medium['rho_c']:g} "
@@ -378,8 +505,19 @@ class TableBackend(Backend):
         values = np.ascontiguousarray(table.alpha)
         self._data = (bicubic_coefficients(self._beta, self._gamma, values)
                       if method == "cubic" else values)
+        if table.is3d:
+            self._psi = np.ascontiguousarray(table.psi)
+            self._half = bool(abs(self._psi[0]) < 1e-9)  # psi from 0: the mirror gives psi < 0
+
+    @property
+    def is3d(self) -> bool:
+        """Whether the table has a psi axis (alpha_x, alpha_y, alpha_z)."""
+        return self.table.is3d
 
     def _args(self):
+        if self.table.is3d:
+            return (self._beta, self._gamma, self._psi, self._inv[0], self._inv[1],
+                    _inverse_step(self._psi), self._half, self._data)
         return self._beta, self._gamma, self._inv[0], self._inv[1], self._data
 
     def alpha(self, normals, velocities):
@@ -395,17 +533,22 @@ class TableBackend(Backend):
         Returns
         -------
         alpha : (m, 3) float
-            ``-alpha_x r_hat + alpha_z z_hat`` in N/m^3.
+            ``-alpha_x r_hat + alpha_z z_hat`` in N/m^3; from a 3D table
+            ``-alpha_x r_hat - alpha_y theta_hat + alpha_z z_hat``.
 
         Raises
         ------
         ValueError
             On wrong shapes, non-finite entries, zero velocities or non-unit normals.
         """
-        kernel = _alpha_cubic if self._method == "cubic" else _alpha_linear
+        if self.table.is3d:
+            kernel = _alpha_linear3d
+        else:
+            kernel = _alpha_cubic if self._method == "cubic" else _alpha_linear
         alpha = evaluate(kernel, normals, velocities, *self._args())
-        if not self._complete:
-            self._refuse_missing(np.isnan(alpha).any(axis=1), normals, velocities)
+        if not self._complete:  # (3,) single elements too
+            self._refuse_missing(np.isnan(alpha).reshape(-1, 3).any(axis=1),
+                                 np.reshape(normals, (-1, 3)), np.reshape(velocities, (-1, 3)))
         return alpha
 
     def _refuse_missing(self, missing, normals, velocities):
@@ -415,14 +558,16 @@ class TableBackend(Backend):
             from rft.angles import element_angles
 
             first = int(np.flatnonzero(missing)[0])
-            beta, gamma, _ = element_angles(normals[first:first + 1], velocities[first:first + 1])
+            beta, gamma, psi = element_angles(normals[first:first + 1],
+                                              velocities[first:first + 1])
+            at_psi = f", psi = {np.degrees(psi[0]):.1f} deg" if self.table.is3d else ""
             raise ValueError(
                 f"table: {int(missing.sum())} element(s) need cases that are missing from "
                 f"{self._path} (first: beta = {np.degrees(beta[0]):.1f} deg, gamma = "
-                f"{np.degrees(gamma[0]):.1f} deg); complete the table (rft tables generate ... "
-                f"--retry-failed) or keep those elements out of its pending cells")
+                f"{np.degrees(gamma[0]):.1f} deg{at_psi}); complete the table (rft tables "
+                f"generate ... --retry-failed) or keep those elements out of its pending cells")
 
-    def rfp(self, beta, gamma):
+    def rfp(self, beta, gamma, psi=None):
         """The resistive force plot (alpha_x, alpha_z) at angles beta, gamma (radians).
 
         Parameters
@@ -430,12 +575,21 @@ class TableBackend(Backend):
         beta, gamma : array_like float
             Angles, broadcast together; any finite values (folded into the square by the
             symmetries of the module docstring).
+        psi : array_like float, optional
+            Out-of-plane angle, for a 3D table only (default 0: the normal in the plane of
+            the motion).
 
         Returns
         -------
         alpha_x, alpha_z : ndarray float
-            In N/m^3, shape of the broadcast inputs.
+            In N/m^3, shape of the broadcast inputs. A 3D table returns
+            ``alpha_x, alpha_y, alpha_z``.
         """
+        if self.table.is3d:
+            return self._rfp3d(beta, gamma, 0.0 if psi is None else psi)
+        if psi is not None:
+            raise ValueError(f"table: {self._path} is a 2D table (no psi axis); psi is for 3D "
+                             f"tables")
         b, g = np.broadcast_arrays(np.asarray(beta, dtype=float), np.asarray(gamma, dtype=float))
         if not (np.all(np.isfinite(b)) and np.all(np.isfinite(g))):
             raise ValueError("table: beta and gamma must be finite")
@@ -446,6 +600,14 @@ class TableBackend(Backend):
         # [()] turns 0-d results into scalars, like numpy ufuncs do
         return out[:, 0].reshape(b.shape)[()], out[:, 1].reshape(b.shape)[()]
 
+    def _rfp3d(self, beta, gamma, psi):
+        b, g, p = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (beta, gamma, psi)))
+        if not all(np.all(np.isfinite(x)) for x in (b, g, p)):
+            raise ValueError("table: beta, gamma and psi must be finite")
+        out = np.empty((b.size, 3))
+        _rfp_linear3d(*(np.ascontiguousarray(x).ravel() for x in (b, g, p)), *self._args(), out)
+        return tuple(out[:, c].reshape(b.shape)[()] for c in range(3))
+
     def params(self):
         where = {"name": self._table_name} if self._table_name else {"path": str(self._path)}
         return {**where, "method": self._method, "allow_incomplete": self._allow_incomplete}
@@ -455,7 +617,8 @@ class TableBackend(Backend):
         meta = super().metadata
         t = self.table
         meta.update(path=str(t.path), table_medium=dict(t.medium), settings=dict(t.settings),
-                    counts=t.counts,
+                    counts=t.counts, dimensions="3D (beta, gamma, psi)" if t.is3d else
+                    "2D (beta, gamma): plane strain",
                     provenance={k: t.attrs.get(k) for k in
                                 ("case_function", "rft_version", "git_commit", "created")},
                     validity="quasi-static, depth-proportional; the solver settings of the "
