@@ -67,3 +67,21 @@ def huge_case(beta, gamma, *, mu_c, rho_c, g):
     if key(beta, gamma) == (0, 0):
         return (1e300, 1.0)
     return li2013_case(beta, gamma, mu_c=mu_c, rho_c=rho_c, g=g)
+
+
+FAILING3D: set = set()  # (beta, gamma, psi) in whole degrees that raise
+CALLS3D: list = []  # (beta, gamma, psi) in whole degrees of every 3D call in this process
+
+
+def logged_case3d(beta, gamma, psi, *, mu_c, rho_c, g, delay=0.0, y_noise=0.0):
+    """The rft3d plate law (solvers.sweep.synthetic.rft3d_case), logging each call, failing on
+    demand, with ``y_noise`` N/m^3 added to alpha_y (a solver's noise where it must vanish)."""
+    from solvers.sweep.synthetic import rft3d_case
+
+    k = (*key(beta, gamma), round(math.degrees(psi)))
+    CALLS3D.append(k)
+    if k in FAILING3D:
+        raise RuntimeError(f"solver diverged at {k}")
+    result = rft3d_case(beta, gamma, psi, mu_c=mu_c, rho_c=rho_c, g=g, delay=delay)
+    ax, ay, az = result["alpha"]
+    return {"alpha": (ax, ay + y_noise, az), "stderr": (1.0, 2.0, 3.0)}

@@ -240,7 +240,7 @@ def test_plasticity_adapter(monkeypatch, tmp_path):
     import solvers.sweep.cases as cases
 
     monkeypatch.setattr(cases, "_rfp", lambda: _fake_rfp)
-    monkeypatch.setattr(cases, "_presets", lambda: {
+    monkeypatch.setattr(cases, "_presets", lambda rfp=None: {
         "production": {"cells_per_length": 16, "travel": 0.5},
         "quick": {"cells_per_length": 8, "travel": 0.4}})
     settings = resolve_settings(cases.plasticity_case, {"preset": "quick", "E": 2e6})

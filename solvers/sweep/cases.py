@@ -9,6 +9,13 @@ N/m^3, as any of
   (or ``alpha_x_stderr``, ``alpha_z_stderr``);
 * a pair ``(alpha_x, alpha_z)``.
 
+A case function of a 3D table (``--psi-step``) is called as
+``case_function(beta, gamma, psi, *, mu_c, rho_c, g, **settings)`` and returns three
+components (alpha_x, alpha_y, alpha_z) in the same forms (an object may carry alpha_y and
+stderr_y as attributes or in its ``metadata`` mapping, as
+:func:`solvers.plasticity.case3d.rfp3d`'s result does); :func:`plasticity_case3d` is the 3D
+solver's.
+
 It reports failure by raising; the job records the error message and never a number.
 
 The settings a table records are the case function's settings with its defaults filled in
@@ -22,11 +29,11 @@ import math
 import sys
 from collections.abc import Mapping
 
-__all__ = ["plasticity_case", "resolve_settings", "normalise_result", "qualified_name",
-           "MEDIUM_KEYS"]
+__all__ = ["plasticity_case", "plasticity_case3d", "resolve_settings", "normalise_result",
+           "qualified_name", "MEDIUM_KEYS"]
 
 MEDIUM_KEYS = ("mu_c", "rho_c", "g")
-_ANGLE_KEYS = ("beta", "gamma")
+_ANGLE_KEYS = ("beta", "gamma", "psi")
 
 # Settings of the plasticity adapter that go to Material rather than to rfp().
 _MATERIAL_KEYS = ("E", "nu")
@@ -104,14 +111,18 @@ def resolve_settings(case_function, settings: dict | None) -> dict:
     return _fill(params, var_keyword, settings, qualified_name(case_function))
 
 
-def normalise_result(result) -> tuple[tuple[float, float], tuple[float, float]]:
+def normalise_result(result, components: int = 2) -> tuple[tuple, tuple]:
     """((alpha_x, alpha_z), (stderr_x, stderr_z)) from any accepted result form (module doc).
+
+    With ``components=3`` (a 3D table): ((alpha_x, alpha_y, alpha_z), (their errors)).
 
     Raises
     ------
     ValueError
         A form that is not understood, or a non-finite alpha.
     """
+    if components == 3:
+        return _normalise3d(result)
     nan = (math.nan, math.nan)
     if isinstance(result, Mapping):
         alpha, stderr = result.get("alpha"), result.get("stderr", nan)
@@ -135,6 +146,35 @@ def normalise_result(result) -> tuple[tuple[float, float], tuple[float, float]]:
     return (ax, az), (sx, sz)
 
 
+def _normalise3d(result):
+    nan = (math.nan,) * 3
+    if isinstance(result, Mapping):
+        alpha, stderr = result.get("alpha"), result.get("stderr", nan)
+        if alpha is None and "alpha_x" in result:
+            alpha = tuple(result.get(f"alpha_{c}") for c in "xyz")
+            stderr = tuple(result.get(f"stderr_{c}", math.nan) for c in "xyz")
+    elif hasattr(result, "alpha_x"):
+        meta = getattr(result, "metadata", None)
+        meta = meta if isinstance(meta, Mapping) else {}
+        ay = getattr(result, "alpha_y", meta.get("alpha_y"))
+        sy = getattr(result, "stderr_y", meta.get("stderr_y", math.nan))
+        alpha = (result.alpha_x, ay, result.alpha_z)
+        stderr = (getattr(result, "stderr_x", math.nan), sy, getattr(result, "stderr_z", math.nan))
+    else:
+        alpha, stderr = result, nan
+    try:
+        alpha = tuple(float(a) for a in alpha)
+        stderr = tuple(math.nan if s is None else float(s) for s in stderr)
+        if len(alpha) != 3 or len(stderr) != 3:
+            raise ValueError
+    except (TypeError, ValueError):
+        raise ValueError(f"case function returned {result!r}; a 3D table's case needs alpha_x, "
+                         f"alpha_y, alpha_z (see solvers.sweep.cases)") from None
+    if not all(math.isfinite(a) for a in alpha):
+        raise ValueError(f"case function returned a non-finite alpha {alpha}")
+    return alpha, stderr
+
+
 # ------------------------------------------------------------------ the plasticity adapter
 
 def _rfp():
@@ -147,9 +187,19 @@ def _rfp():
     return rfp
 
 
-def _presets():
+def _rfp3d():
+    try:
+        from solvers.plasticity.case3d import rfp3d
+    except ImportError as err:
+        raise ImportError(f"the 3D plasticity solver is not available "
+                          f"(solvers.plasticity.case3d.rfp3d: {err}); pass another case "
+                          f"function") from None
+    return rfp3d
+
+
+def _presets(rfp=None):
     """rfp()'s presets (name -> defaults of settings left None), {} if it has none."""
-    module = sys.modules.get(getattr(_rfp(), "__module__", ""), None)
+    module = sys.modules.get(getattr(rfp or _rfp(), "__module__", ""), None)
     presets = getattr(module, "PRESETS", None)
     return presets if isinstance(presets, Mapping) else {}
 
@@ -171,38 +221,48 @@ def plasticity_case(beta, gamma, *, mu_c, rho_c, g, **settings):
     -------
     The result of ``rfp``: alpha_x, alpha_z (N/m^3) and their standard errors.
     """
+    return _solve(_rfp(), (beta, gamma), mu_c, rho_c, g, settings)
+
+
+def _solve(rfp, angles, mu_c, rho_c, g, settings):
+    """``rfp(*angles, material, **settings)`` with the medium's Material, gravity and the
+    execution settings of a sweep case."""
     from solvers.plasticity import Material
 
     settings = dict(settings)
     material = Material(mu_c=mu_c, rho_c=rho_c,
                         **{k: settings.pop(k) for k in _MATERIAL_KEYS if k in settings})
-    rfp = _rfp()
     params, _ = _keyword_parameters(rfp, ())
     if "gravity" in params:
         settings["gravity"] = g
     elif "g" in params:
         settings["g"] = g
     settings.update({k: v for k, v in _EXECUTION.items() if k in params})
-    return rfp(beta, gamma, material, **settings)
+    if "psi" in params and len(angles) == 3:
+        settings["psi"] = angles[2]
+        angles = angles[:2]
+    return rfp(*angles, material, **settings)
 
 
-def _plasticity_settings(settings):
+def _plasticity_settings(settings, rfp=None, defaults=None):
     """The adapter's settings with rfp's and Material's defaults filled in."""
     from solvers.plasticity import Material
 
+    rfp = rfp or _rfp()
+    defaults = PLASTICITY_DEFAULTS if defaults is None else defaults
     execution = sorted(set(settings) & set(_EXECUTION))
     if execution:
         raise TypeError(f"{', '.join(execution)}: not a table setting (the job runs each case "
                         f"with {', '.join(f'{k}={_EXECUTION[k]}' for k in execution)})")
-    settings = {**PLASTICITY_DEFAULTS, **settings}
+    settings = {**defaults, **settings}
     material = {k: settings.pop(k) for k in _MATERIAL_KEYS if k in settings}
     rfp_params, var_keyword = _keyword_parameters(
-        _rfp(), _ANGLE_KEYS + ("material", "gravity", "g") + tuple(_EXECUTION))
-    out = _fill(rfp_params, var_keyword, settings, "solvers.plasticity.rfp")
+        rfp, _ANGLE_KEYS + ("material", "gravity", "g") + tuple(_EXECUTION))
+    out = _fill(rfp_params, var_keyword, settings, qualified_name(rfp))
     # Settings that a preset fills when left None are recorded with the preset's numbers, so
     # that a change of the preset is caught when a job resumes.
-    for key, value in _presets().get(out.get("preset"), {}).items():
-        if out.get(key) is None:
+    for key, value in _presets(rfp).get(out.get("preset"), {}).items():
+        if key in rfp_params and out.get(key) is None:  # rfp3d takes no extrapolate_speed
             out[key] = _jsonable(value)
     material_params, _ = _keyword_parameters(Material, ("mu_c", "rho_c"))
     out.update(_fill(material_params, False, material, "solvers.plasticity.Material"))
@@ -216,7 +276,7 @@ _POSITIVE = ("length", "depth", "speed", "travel")  # required positive numbers 
 _POSITIVE_OR_NONE = ("thickness", "cells_per_length")
 
 
-def _plasticity_check(medium, settings):
+def _plasticity_check(medium, settings, positive=_POSITIVE):
     """Refuse, before any file or cluster exists, a medium or setting no case could run with.
 
     Raises
@@ -228,7 +288,7 @@ def _plasticity_check(medium, settings):
 
     Material(mu_c=medium["mu_c"], rho_c=medium["rho_c"],
              **{k: settings[k] for k in _MATERIAL_KEYS if settings.get(k) is not None})
-    for key in _POSITIVE + _POSITIVE_OR_NONE:
+    for key in positive + _POSITIVE_OR_NONE:
         value = settings.get(key)
         if value is None and key in _POSITIVE_OR_NONE:
             continue
@@ -238,3 +298,47 @@ def _plasticity_check(medium, settings):
 
 
 plasticity_case.check = _plasticity_check
+
+
+# ------------------------------------------------------------------ the 3D solver's adapter
+
+def plasticity_case3d(beta, gamma, psi, *, mu_c, rho_c, g, **settings):
+    """One case of a 3D table by the 3D plasticity solver,
+    :func:`solvers.plasticity.case3d.rfp3d`.
+
+    Parameters
+    ----------
+    beta, gamma, psi : float
+        Angles (rad): the plate tilted by beta, turned by psi about the vertical, moving at
+        gamma below the horizontal (:mod:`rft.tables.symmetry3d`).
+    mu_c, rho_c, g : float
+        Medium.
+    **settings
+        ``E`` and ``nu`` go to :class:`solvers.plasticity.Material`; the others (``length``,
+        ``width`` -- default: ``length``, a square plate --, ``depth``, ``cells_per_length``,
+        ``ppc``, ``speed``, ``travel``, ...) to ``rfp3d``.
+
+    Returns
+    -------
+    The result of ``rfp3d``: alpha_x, alpha_z and, in its metadata, alpha_y (N/m^3), with
+    their standard errors.
+    """
+    return _solve(_rfp3d(), (beta, gamma, psi), mu_c, rho_c, g, settings)
+
+
+def _plasticity3d_settings(settings):
+    """rfp3d's settings with the defaults filled in; a square plate unless a width is given."""
+    settings = dict(settings)
+    if settings.get("width", 0.0) is None:
+        raise ValueError("setting width=None makes rfp3d's plate span the bed (plane strain), "
+                         "which cannot turn by psi: give a plate width (m), or leave it out "
+                         "for a square plate")
+    defaults = dict(PLASTICITY_DEFAULTS)
+    settings.setdefault("width", settings.get("length", defaults["length"]))
+    return _plasticity_settings(settings, _rfp3d(), defaults)
+
+
+plasticity_case3d.resolve_settings = _plasticity3d_settings
+plasticity_case3d.check = lambda medium, settings: _plasticity_check(
+    medium, settings, _POSITIVE + ("width",))
+plasticity_case3d.angles = 3

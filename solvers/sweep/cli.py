@@ -1,11 +1,14 @@
 """``rft tables generate``: compute an RFP table with the plasticity solver on Dask.
 
     rft tables generate --out FILE --mu MU --rho-c RHO [--g G] [--beta-step DEG --gamma-step DEG]
-                        [--length L --depth D --thickness T --cells-per-length N --speed V
-                         --travel S] [-s KEY=VALUE ...] [--workers N | --scheduler ADDRESS]
+                        [--psi-step DEG] [--length L --depth D --thickness T --width W
+                         --cells-per-length N --speed V --travel S] [-s KEY=VALUE ...]
+                        [--workers N | --scheduler ADDRESS]
                         [--threads] [--retry-failed] [--overwrite] [--case-function MODULE:NAME]
                         [--case-timeout SECONDS] [--no-progress]
 
+``--psi-step`` makes a 3D table alpha(beta, gamma, psi) with the 3D solver (psi over [0, 90] deg;
+only the cases the symmetries of :mod:`rft.tables.symmetry3d` do not give are computed).
 Resumes FILE when it exists (the same command after an interruption computes only the missing
 cases) and refuses FILE when it was made with other settings. Exit status: 0 when the table is
 complete, 1 when cases failed or remain, 2 on an error, 130 when interrupted. ``main(argv)`` takes
@@ -26,7 +29,8 @@ from solvers.sweep.job import DEFAULT_CASE_TIMEOUT
 _SOLVER_OPTIONS = (
     ("length", float, "plate length (m)"),
     ("depth", float, "plate depth below the surface (m)"),
-    ("thickness", float, "plate thickness (m)"),
+    ("thickness", float, "plate thickness (m), 2D tables"),
+    ("width", float, "plate width (m), 3D tables (default: the length, a square plate)"),
     ("cells-per-length", int, "grid cells per plate length"),
     ("speed", float, "intrusion speed (m/s)"),
     ("travel", float, "distance travelled per case (m)"),
@@ -66,7 +70,8 @@ def _cmd_generate(args) -> int:
         case_function=_case_function(args.case_function) if args.case_function else None,
         workers=args.workers, scheduler=args.scheduler, processes=not args.threads,
         retry_failed=args.retry_failed, overwrite=args.overwrite, progress=not args.no_progress,
-        case_timeout=args.case_timeout if args.case_timeout > 0 else None)
+        case_timeout=args.case_timeout if args.case_timeout > 0 else None,
+        psi_step=args.psi_step)
     print(f"{report.path}: {report.done} done, {report.failed} failed, {report.pending} pending; "
           f"{report.ran} cases run in {report.elapsed:.1f} s")
     return 0 if report.complete else 1
@@ -85,6 +90,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="beta step in degrees, dividing 180")
     gen.add_argument("--gamma-step", type=float, default=15.0, metavar="DEG",
                      help="gamma step in degrees, dividing 180")
+    gen.add_argument("--psi-step", type=float, default=None, metavar="DEG",
+                     help="make a 3D table: psi step in degrees over [0, 90], dividing 90 "
+                          "(default case function: the 3D solver)")
     solver = gen.add_argument_group("solver settings (None: the solver's own default)")
     for option, kind, text in _SOLVER_OPTIONS:
         solver.add_argument(f"--{option}", type=kind, default=None, help=text)
@@ -101,8 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--overwrite", action="store_true",
                      help="start FILE afresh (discards its cases)")
     gen.add_argument("--case-function", default=None, metavar="MODULE:NAME",
-                     help="case function (default: the plasticity solver; "
-                          "solvers.sweep.synthetic:li2013_case for a quick demonstration)")
+                     help="case function (default: the plasticity solver, 2D or 3D; "
+                          "solvers.sweep.synthetic:li2013_case, or rft3d_case with "
+                          "--psi-step, for a quick demonstration)")
     gen.add_argument("--case-timeout", type=float, default=DEFAULT_CASE_TIMEOUT,
                      metavar="SECONDS",
                      help="a case running longer is recorded as failed and its worker "

@@ -14,6 +14,14 @@ error naming the differences. One job per file: a job holds the table's lock
 and a second job started on the same file stops at once with an error (it never replaces the
 first one's file). The medium and settings are checked before the file is created or a cluster
 started (a case function may add its own checks as ``case_function.check(medium, settings)``).
+
+A 3D table (``psi_step``: alpha(beta, gamma, psi) of the 3D solver,
+:func:`solvers.sweep.cases.plasticity_case3d`) stores psi in [0, 90] deg and computes only the
+cases that the symmetries of the 3D law do not give (:func:`rft.tables.symmetry3d.grid_plan`):
+each computed case is recorded with the components its symmetries force to zero set to exactly
+0 (their error then covers the measured value), and at once its images, done with 0 attempts,
+or failed with the computed case's error. A job stopped between the two fills the images in when
+it resumes, without computing anything.
 """
 
 from __future__ import annotations
@@ -29,13 +37,14 @@ import time
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from solvers.sweep.cases import (MEDIUM_KEYS, normalise_result, plasticity_case,
-                                 qualified_name, resolve_settings)
+                                 plasticity_case3d, qualified_name, resolve_settings)
 
-__all__ = ["generate", "SweepReport", "SettingsMismatch", "run_case", "plan"]
+__all__ = ["generate", "SweepReport", "SettingsMismatch", "run_case", "plan", "JobPlan"]
 
 
 class SettingsMismatch(ValueError):
@@ -73,9 +82,24 @@ class SweepReport:
 DEFAULT_CASE_TIMEOUT = 4 * 3600.0  # s: a production case takes about a minute on one core
 
 
+class JobPlan(NamedTuple):
+    """What :func:`plan` found: the cases to run and everything needed to run them."""
+
+    todo: list  # grid indices (i, j) or (i, j, k), coarse cases first
+    beta: np.ndarray
+    gamma: np.ndarray
+    medium: dict
+    settings: dict
+    case_function: object
+    psi: np.ndarray | None = None  # 3D tables only
+    symmetry: object = None  # rft.tables.symmetry3d.GridPlan of a 3D table
+    refill: list = []  # computed 3D cases recorded before a stop whose images are missing
+
+
 # ------------------------------------------------------------------------- worker side
 
-def run_case(case_function, i, j, beta, gamma, medium, settings, timeout=None):
+def run_case(case_function, i, j, beta, gamma, medium, settings, timeout=None, *, k=None,
+             psi=None):
     """Run one case on a worker and package the outcome (never raises for a failed case).
 
     Parameters
@@ -83,20 +107,26 @@ def run_case(case_function, i, j, beta, gamma, medium, settings, timeout=None):
     timeout : float, optional
         Seconds the case may take; past them it is recorded as failed (``hung`` set) and this
         returns while the computation goes on in a daemon thread until its worker is restarted.
+    k, psi : int and float, optional
+        The psi index and angle of a 3D table's case (the case function then gets psi as its
+        third argument and returns three components).
 
     Returns
     -------
     dict
-        ``i, j, ok, alpha, stderr, error, wall_time, worker, hung``.
+        ``i, j, ok, alpha, stderr, error, wall_time, worker, hung`` (and ``k`` in 3D).
     """
     start = time.perf_counter()
     record = {"i": i, "j": j, "worker": f"{socket.gethostname()}:{os.getpid()}", "hung": False}
+    angles = (beta, gamma)
+    if psi is not None:
+        record["k"], angles = k, (beta, gamma, psi)
     outcome = {}
     if timeout is None:
-        _compute(outcome, case_function, beta, gamma, medium, settings)
+        _compute(outcome, case_function, angles, medium, settings)
     else:
         runner = threading.Thread(target=_compute, daemon=True, name=f"rfp-case-{i}-{j}",
-                                  args=(outcome, case_function, beta, gamma, medium, settings))
+                                  args=(outcome, case_function, angles, medium, settings))
         runner.start()
         runner.join(timeout)
     if "error" in outcome:
@@ -111,10 +141,10 @@ def run_case(case_function, i, j, beta, gamma, medium, settings, timeout=None):
     return record
 
 
-def _compute(outcome, case_function, beta, gamma, medium, settings):
+def _compute(outcome, case_function, angles, medium, settings):
     try:
-        result = case_function(beta, gamma, **medium, **settings)
-        outcome["alpha"], outcome["stderr"] = normalise_result(result)
+        result = case_function(*angles, **medium, **settings)
+        outcome["alpha"], outcome["stderr"] = normalise_result(result, len(angles))
     except Exception as err:  # the failure is data: stored with its message, retried on request
         frame = traceback.extract_tb(err.__traceback__)[-1:] or None
         where = f" (at {Path(frame[0].filename).name}:{frame[0].lineno} in {frame[0].name})" \
@@ -124,7 +154,7 @@ def _compute(outcome, case_function, beta, gamma, medium, settings):
 
 # ------------------------------------------------------------------------- client side
 
-def _differences(table, medium, settings, case_name, beta, gamma) -> list[str]:
+def _differences(table, medium, settings, case_name, beta, gamma, psi=None) -> list[str]:
     """What differs between a file's record and this job (one line each)."""
     out = []
     for key in MEDIUM_KEYS:
@@ -139,6 +169,14 @@ def _differences(table, medium, settings, case_name, beta, gamma) -> list[str]:
         if axis.shape != step.shape or not np.allclose(axis, step, rtol=0, atol=1e-12):
             out.append(f"{name} grid: file {axis.size} angles ({_step(axis)}), job "
                        f"{step.size} ({_step(step)})")
+    if (table.psi is None) != (psi is None):
+        def kind(axis):
+            return "none (a 2D table)" if axis is None else f"{axis.size} angles ({_step(axis)})"
+        out.append(f"psi grid: file {kind(table.psi)}, job {kind(psi)}")
+    elif psi is not None and (table.psi.shape != psi.shape or
+                              not np.allclose(table.psi, psi, rtol=0, atol=1e-12)):
+        out.append(f"psi grid: file {table.psi.size} angles ({_step(table.psi)}), job "
+                   f"{psi.size} ({_step(psi)})")
     recorded = table.attrs.get("case_function", "")
     if recorded != case_name:
         out.append(f"case function: file {recorded!r}, job {case_name!r}")
@@ -153,12 +191,14 @@ def _step(axis):
 
 
 def plan(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, settings=None,
-         case_function=None, retry_failed=False, overwrite=False):
+         case_function=None, retry_failed=False, overwrite=False, psi_step=None) -> JobPlan:
     """Open or create the table file for a job and list the cases it has to run.
 
-    Same parameters as :func:`generate`. Returns ``(todo, beta, gamma, medium, settings,
-    case_function)`` with ``todo`` a list of (i, j) grid indices, coarse cases first. It takes
-    no lock: :func:`generate` calls it holding :func:`rft.tables.schema.table_lock`.
+    Same parameters as :func:`generate`. Returns a :class:`JobPlan` (it unpacks as ``todo,
+    beta, gamma, medium, settings, case_function, psi, symmetry, refill``) with ``todo`` a list
+    of grid indices, coarse cases first: (i, j), or for a 3D table (i, j, k) of the cases that
+    :func:`rft.tables.symmetry3d.grid_plan` says to compute. It takes no lock:
+    :func:`generate` calls it holding :func:`rft.tables.schema.table_lock`.
 
     Raises
     ------
@@ -167,9 +207,13 @@ def plan(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, settings=
     rft.tables.TableError
         The existing file is not a valid table (it is left alone).
     """
-    from rft.tables.schema import FAILED, PENDING, angle_grid, create_table, read_table
+    from rft.tables.schema import DONE, FAILED, PENDING, angle_grid, create_table, psi_grid, \
+        read_table
 
-    case_function = plasticity_case if case_function is None else case_function
+    three_d = psi_step is not None
+    if case_function is None:
+        case_function = plasticity_case3d if three_d else plasticity_case
+    _check_angles(case_function, three_d)
     case_name = qualified_name(case_function)
     medium = _medium(mu_c, rho_c, g)
     settings = resolve_settings(case_function, settings)
@@ -177,10 +221,16 @@ def plan(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, settings=
     if check is not None:  # refuse settings the cases cannot run with, before any file exists
         check(medium, settings)
     beta, gamma = angle_grid(beta_step, gamma_step)
+    psi = psi_grid(psi_step) if three_d else None
+    symmetry = None
+    if three_d:
+        from rft.tables.symmetry3d import grid_plan
+
+        symmetry = grid_plan(beta, gamma, psi)
     path = Path(out)
     if path.exists() and not overwrite:
         table = read_table(path)  # a corrupt file raises here and is never overwritten
-        diff = _differences(table, medium, settings, case_name, beta, gamma)
+        diff = _differences(table, medium, settings, case_name, beta, gamma, psi)
         if diff:
             raise SettingsMismatch(
                 f"{path} was made with other settings and is not mixed into:\n  "
@@ -188,12 +238,48 @@ def plan(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, settings=
                 + "\n(rerun with the file's settings to resume it, or write a new file)")
         status = table.status
     else:
+        attrs = {"symmetry": SYMMETRY_NOTE} if three_d else None
         create_table(path, beta, gamma, medium=medium, settings=settings,
-                     case_function=case_name, overwrite=overwrite)
-        status = np.zeros((beta.size, gamma.size), dtype=np.int8)
+                     case_function=case_name, overwrite=overwrite, psi=psi, attrs=attrs)
+        status = np.zeros((beta.size, gamma.size) + (() if psi is None else (psi.size,)),
+                          dtype=np.int8)
     wanted = (status == PENDING) | ((status == FAILED) & bool(retry_failed))
+    refill = []
+    if three_d:
+        computed = np.zeros(status.shape, dtype=bool)
+        computed[tuple(np.array(symmetry.computed).T)] = True
+        wanted &= computed
+        # a computed case recorded, but one of its images not (a job stopped in between)
+        refill = [c for c in symmetry.computed if status[c] in (DONE, FAILED) and not wanted[c]
+                  and any(status[cell] != status[c] for cell, _ in symmetry.images(c))]
     todo = sorted(map(tuple, np.argwhere(wanted).tolist()), key=_coarse_first)
-    return todo, beta, gamma, medium, settings, case_function
+    return JobPlan(todo, beta, gamma, medium, settings, case_function, psi, symmetry, refill)
+
+
+SYMMETRY_NOTE = ("3D table: psi stored in [0, 90] deg; cases related by the symmetries S1-S4 of "
+                 "rft.tables.symmetry3d and by its assumption A (beta = 0: no psi dependence) "
+                 "are derived from one computed case (done with 0 attempts)")
+
+
+def _check_angles(case_function, three_d):
+    """Refuse a 2D case function for a 3D table and the other way round."""
+    import inspect
+
+    declared = getattr(case_function, "angles", None)
+    try:
+        params = inspect.signature(case_function).parameters.values()
+    except (TypeError, ValueError):
+        return  # no signature to read: the first case will tell
+    positional = [p for p in params if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
+    takes_psi = declared == 3 or (declared is None and len(positional) >= 3)
+    name = qualified_name(case_function)
+    if three_d and not takes_psi:
+        raise TypeError(f"{name} computes 2D cases f(beta, gamma, ...): a 3D table "
+                        f"(psi_step) needs f(beta, gamma, psi, ...), e.g. "
+                        f"solvers.sweep.cases:plasticity_case3d")
+    if not three_d and declared == 3:
+        raise TypeError(f"{name} computes 3D cases f(beta, gamma, psi, ...): give psi_step "
+                        f"(--psi-step) for a 3D table")
 
 
 def _medium(mu_c, rho_c, g) -> dict:
@@ -210,13 +296,12 @@ def _medium(mu_c, rho_c, g) -> dict:
     return medium
 
 
-def _coarse_first(ij):
+def _coarse_first(index):
     """Sort key: cases on coarser sub-grids first, so a part-done table already spans the
     square (every 8th angle, then every 4th, ...)."""
     def level(k):
         return min((k & -k).bit_length(), 6) if k else 6  # trailing zeros, capped
-    i, j = ij
-    return (-min(level(i), level(j)), i, j)
+    return (-min(level(k) for k in index), *index)
 
 
 def _require_extra():
@@ -259,7 +344,7 @@ def _say(message, quiet):
 def generate(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, settings=None,
              case_function=None, workers=None, scheduler=None, client=None, processes=True,
              retry_failed=False, overwrite=False, progress=True, on_case=None,
-             case_timeout=DEFAULT_CASE_TIMEOUT) -> SweepReport:
+             case_timeout=DEFAULT_CASE_TIMEOUT, psi_step=None) -> SweepReport:
     """Compute an RFP table: every (beta, gamma) case of the grid, on Dask distributed.
 
     Resumable: call it again with the same arguments after any interruption and it runs only
@@ -273,12 +358,19 @@ def generate(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, setti
         Medium: friction, critical density (kg/m^3), gravity (m/s^2).
     beta_step, gamma_step : float
         Grid steps in degrees over [-90, 90] (each must divide 180).
+    psi_step : float, optional
+        Make a 3D table alpha(beta, gamma, psi) with psi over [0, 90] deg in steps of this many
+        degrees (dividing 90), computing only the cases the symmetries of
+        :mod:`rft.tables.symmetry3d` do not give; the default case function is then
+        :func:`solvers.sweep.cases.plasticity_case3d`. None (default): a 2D table.
     settings : dict, optional
         Solver settings (JSON scalars) passed to the case function; its defaults fill the rest
         and all are recorded in the file.
     case_function : callable, optional
-        ``f(beta, gamma, *, mu_c, rho_c, g, **settings)`` (:mod:`solvers.sweep.cases`); default
-        :func:`solvers.sweep.cases.plasticity_case`. Must be importable on the workers.
+        ``f(beta, gamma, *, mu_c, rho_c, g, **settings)`` (:mod:`solvers.sweep.cases`), or
+        ``f(beta, gamma, psi, ...)`` with ``psi_step``; default
+        :func:`solvers.sweep.cases.plasticity_case` (3D: ``plasticity_case3d``). Must be
+        importable on the workers.
     workers : int, optional
         Worker processes of the LocalCluster started by default (default: CPU count).
     scheduler : str, optional
@@ -326,22 +418,28 @@ def generate(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, setti
         raise ValueError(f"case_timeout must be a positive number of seconds or None, got "
                          f"{case_timeout!r}")
     with table_lock(out):  # held until the end: one job per file
-        todo, beta, gamma, medium, settings, case_function = plan(
+        job = plan(
             out, mu_c=mu_c, rho_c=rho_c, g=g, beta_step=beta_step, gamma_step=gamma_step,
             settings=settings, case_function=case_function, retry_failed=retry_failed,
-            overwrite=overwrite)
+            overwrite=overwrite, psi_step=psi_step)
         quiet = not progress
-        before = read_table(out).counts
-        _say(f"{out}: {beta.size * gamma.size} cases: {before['done']} done, "
+        table = read_table(out)
+        before = table.counts
+        computed = "" if job.symmetry is None else \
+            f" ({len(job.symmetry.computed)} computed, the others by symmetry)"
+        _say(f"{out}: {table.status.size} cases{computed}: {before['done']} done, "
              f"{before['failed']} failed{'' if retry_failed else ' (not retried)'}, "
-             f"{len(todo)} to run", quiet)
+             f"{len(job.todo)} to run", quiet)
         ran = 0
-        if todo:
+        if job.todo or job.refill:
             with TableWriter(out) as writer:
                 writer.touch()
-                ran = _run(writer, todo, beta, gamma, medium, settings, case_function,
-                           _start_client, (client, scheduler, workers, processes), quiet,
-                           on_case, case_timeout)
+                for index in job.refill:  # images a stopped job did not write
+                    _write_images(writer, job.symmetry, index, table)
+                if job.todo:
+                    ran = _run(writer, job, _start_client,
+                               (client, scheduler, workers, processes), quiet, on_case,
+                               case_timeout)
         after = read_table(out).counts
     if after["failed"]:
         _say(f"{out}: {after['failed']} cases failed; `rft tables show {out}` lists them, "
@@ -350,26 +448,74 @@ def generate(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, setti
                        pending=after["pending"], elapsed=time.perf_counter() - start)
 
 
-def _record(writer, rec, medium):
+def _record(writer, rec, medium, symmetry=None):
+    """Record one case's outcome; in a 3D table with its images (:func:`_write_images`)."""
     from rft.tables.schema import case_problem
 
-    problem = case_problem(rec["alpha"], medium) if rec["ok"] else None
+    index = (rec["i"], rec["j"]) + ((rec["k"],) if "k" in rec else ())
+    problem = case_problem(rec["alpha"], medium, len(index)) if rec["ok"] else None
     if problem:  # a number the table would refuse: recorded as a failure, never as data
         rec.update(ok=False, error=f"ValueError: the case function returned {problem}")
     if rec["ok"]:
-        writer.done(rec["i"], rec["j"], alpha=rec["alpha"], stderr=rec["stderr"],
-                    wall_time=rec["wall_time"])
+        alpha, stderr = rec["alpha"], rec["stderr"]
+        if symmetry is not None:
+            alpha, stderr = _symmetric_part(symmetry.projector[index], alpha, stderr)
+        writer.done(*index, alpha=alpha, stderr=stderr, wall_time=rec["wall_time"])
     else:
-        writer.failed(rec["i"], rec["j"], error=rec["error"], wall_time=rec["wall_time"])
+        writer.failed(*index, error=rec["error"], wall_time=rec["wall_time"])
+    if symmetry is not None:
+        _write_images(writer, symmetry, index, rec)
 
 
-def _run(writer, todo, beta, gamma, medium, settings, case_function, starter, how, quiet,
-         on_case, case_timeout=None):
-    """Submit the cases, record each as it finishes; returns the number recorded."""
+def _symmetric_part(projector, alpha, stderr):
+    """The measured alpha with the components its symmetries force to zero set to 0.
+
+    Such a component's error becomes ``hypot(measured value, its error)``, so that it covers
+    the value measured (as :func:`rft.tables.symmetry.symmetrize` does); with an unknown
+    (NaN) error, the measured value alone.
+    """
+    alpha, stderr = np.asarray(alpha, float), np.asarray(stderr, float)
+    kept = projector @ alpha
+    zeroed = np.all(projector == 0.0, axis=1)
+    errors = np.where(zeroed, np.hypot(alpha, np.nan_to_num(stderr)), stderr)
+    return kept + 0.0, errors  # + 0.0: a zero is +0.0
+
+
+def _write_images(writer, symmetry, index, source):
+    """Record the cases that the symmetries fill from computed case ``index``.
+
+    ``source``: the case's record (a dict from :func:`run_case`, after :func:`_record`) or the
+    table read from the file (resuming). Done images get ``T @ alpha`` with errors
+    ``sqrt(T^2 @ stderr^2)``; the images of a failed case fail with its error.
+    """
+    if isinstance(source, dict):
+        ok = source["ok"]
+        error = source.get("error", "")
+        if ok:
+            alpha, stderr = _symmetric_part(symmetry.projector[index], source["alpha"],
+                                            source["stderr"])
+    else:
+        from rft.tables.schema import DONE
+
+        ok = source.status[index] == DONE
+        alpha, stderr, error = source.alpha[index], source.stderr[index], source.error[index]
+    for cell, T in symmetry.images(index):
+        if ok:
+            writer.done(*cell, alpha=T @ alpha + 0.0, stderr=np.sqrt((T ** 2) @ stderr ** 2),
+                        derived=True)
+        else:
+            writer.failed(*cell, error=f"derived by symmetry from the failed case {index}: "
+                                       f"{error}", derived=True)
+
+
+def _run(writer, job, starter, how, quiet, on_case, case_timeout=None):
+    """Submit the cases of ``job`` (:class:`JobPlan`), record each as it finishes; returns the
+    number recorded."""
     _require_extra()
     from dask.distributed import as_completed
     from tqdm.auto import tqdm
 
+    todo, beta, gamma, psi = job.todo, job.beta, job.gamma, job.psi
     client, owned = starter(*how)
     _say(f"dask: {len(client.scheduler_info().get('workers', {}))} workers, dashboard "
          f"{client.dashboard_link}", quiet)
@@ -378,20 +524,26 @@ def _run(writer, todo, beta, gamma, medium, settings, case_function, starter, ho
                dynamic_ncols=True)
     interrupted, restore = _watch_sigint()
     try:
-        for rank, (i, j) in enumerate(todo):
-            future = client.submit(run_case, case_function, i, j, float(beta[i]),
-                                   float(gamma[j]), medium, settings, case_timeout, pure=False,
-                                   priority=-rank, key=f"rfp-case-{i}-{j}-{os.urandom(4).hex()}")
-            futures[future] = (i, j)
+        for rank, index in enumerate(todo):
+            i, j = index[:2]
+            three_d = {} if psi is None else {"k": index[2], "psi": float(psi[index[2]])}
+            name = "-".join(map(str, index))
+            future = client.submit(run_case, job.case_function, i, j, float(beta[i]),
+                                   float(gamma[j]), job.medium, job.settings, case_timeout,
+                                   **three_d, pure=False, priority=-rank,
+                                   key=f"rfp-case-{name}-{os.urandom(4).hex()}")
+            futures[future] = index
         for future in as_completed(list(futures)):
-            i, j = futures.pop(future)
+            index = futures.pop(future)
             try:
                 rec = future.result()
             except Exception as err:  # a lost worker (KilledWorker) or a serialisation error
-                rec = {"i": i, "j": j, "ok": False, "wall_time": math.nan,
+                rec = {"i": index[0], "j": index[1], "ok": False, "wall_time": math.nan,
                        "error": f"{type(err).__name__}: {err} (the worker running it was "
                                 f"lost; --retry-failed runs it again)"}
-            _record(writer, rec, medium)
+                if len(index) == 3:
+                    rec["k"] = index[2]
+            _record(writer, rec, job.medium, job.symmetry)
             if rec.get("hung"):
                 _restart_worker(client, future, quiet)
             ran += 1
