@@ -913,9 +913,9 @@ class TableWriter:
         """
         alpha = np.asarray(alpha, dtype=float)
         if alpha.shape != (self.components,) or not np.all(np.isfinite(alpha)):
+            names = COMPONENTS_3D if self.components == 3 else COMPONENTS_2D
             raise ValueError(f"a done case needs {self.components} finite alpha components "
-                             f"({', '.join(COMPONENTS_3D if self.components == 3 else COMPONENTS_2D)}), "
-                             f"got {alpha}")
+                             f"({', '.join(names)}), got {alpha}")
         stderr = np.full(self.components, np.nan) if stderr is None else \
             np.asarray(stderr, dtype=float)
         if stderr.shape != alpha.shape:

@@ -93,7 +93,7 @@ class JobPlan(NamedTuple):
     case_function: object
     psi: np.ndarray | None = None  # 3D tables only
     symmetry: object = None  # rft.tables.symmetry3d.GridPlan of a 3D table
-    refill: list = []  # computed 3D cases recorded before a stop whose images are missing
+    refill: tuple = ()  # computed 3D cases recorded before a stop whose images are missing
 
 
 # ------------------------------------------------------------------------- worker side
