@@ -11,7 +11,8 @@ alpha_z z_hat``.
 
 The bed is unchanged by rotations about the vertical and by reflections in vertical planes, and
 the plate is unoriented (both faces are the same body). That gives these relations, each exact
-for the solver's plate (not only for RFT):
+for the solver's plate (not only for RFT; S1-S3 hold for the solver to round-off,
+tests/test_plasticity3d_symmetry.py):
 
 S1 -- mirror in the vertical plane of the motion (y -> -y). It keeps the motion, maps the plate
     (beta, psi) to (beta, -psi) (edges included) and flips the y force::
@@ -34,6 +35,9 @@ S4 -- vertical motion (gamma = +-pi/2) is unchanged by any rotation about z; the
     and the half-turn takes (beta, 0) to (-beta, 0):
     ``alpha(-beta, +-pi/2, 0) = (-alpha_x, -alpha_y, alpha_z)(beta, +-pi/2, 0)`` (the
     plane-strain mirror of docs/conventions.md), so alpha_x = 0 at beta = 0 and +-pi/2 there.
+    The solver's grid has only the quarter turns of this symmetry: its result for a plate
+    diagonal to the grid differs by discretisation (solvers/sweep/README.md measures it); the
+    sweep computes psi = 0, the plate along the grid.
 
 One more relation is an assumption, not a symmetry of the solver's plate, and is used only when
 asked for (``horizontal_plate=True``, the default of the sweep):
