@@ -1,4 +1,5 @@
-"""RFP tables: HDF5 files of alpha(beta, gamma) computed by the plasticity solver.
+"""RFP tables: HDF5 files of alpha(beta, gamma) -- or alpha(beta, gamma, psi), 3D tables --
+computed by the plasticity solver.
 
 * :mod:`rft.tables.schema` -- the file layout, reading, writing and validation
   (:func:`read_table`, :func:`create_table`, :class:`RFPTable`, :class:`TableError`);
@@ -7,6 +8,8 @@
 * :mod:`rft.tables.compare` -- a table against the Li generic fit (RMS, zero contours, ratios);
 * :mod:`rft.tables.symmetry` -- the law's half-turn and mirror symmetries on a grid
   (:func:`grid_orbits`) and tables averaged to obey them exactly (:func:`symmetrize`);
+* :mod:`rft.tables.symmetry3d` -- the symmetries of the 3D plate law alpha(beta, gamma, psi) and
+  which cases of a 3D grid they give from others (:func:`grid_plan`);
 * :mod:`rft.tables.cli` -- ``rft tables show | fit | compare | plot | symmetrize | list``;
 * :func:`find_table` -- shipped tables by name (the repository's top-level ``tables/`` folder).
 
@@ -26,6 +29,8 @@ _LAZY = {
     "grid_orbits": "rft.tables.symmetry",
     "symmetrize": "rft.tables.symmetry",
     "angle_grid": "rft.tables.schema",
+    "psi_grid": "rft.tables.schema",
+    "grid_plan": "rft.tables.symmetry3d",
     "find_table": "rft.tables.shipped",
     "shipped_tables": "rft.tables.shipped",
     "fit_fourier": "rft.tables.fit",
