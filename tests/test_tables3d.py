@@ -180,5 +180,5 @@ def test_2d_tables_read_as_before(tmp_path):
         backend = TableBackend(file)
         assert len(backend.rfp(0.0, math.pi / 2)) == 2
         with pytest.raises(ValueError, match="2D table"):
-            backend.rfp(0.0, 0.5, 0.1)
+            backend.rfp(0.0, 0.5, psi=0.1)
         assert hashlib.sha256(file.read_bytes()).hexdigest() == before

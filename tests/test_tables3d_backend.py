@@ -132,9 +132,9 @@ def test_grid_values_and_the_mirrored_half(table10):
     backend = TableBackend(path)
     assert backend.is3d
     b, g, p = np.meshgrid(beta, gamma, psi, indexing="ij")
-    got = np.stack(backend.rfp(b, g, p), axis=-1)
+    got = np.stack(backend.rfp(b, g, psi=p), axis=-1)
     np.testing.assert_allclose(got, values, rtol=0, atol=1e-9 * np.abs(values).max())
-    mirrored = np.stack(backend.rfp(b, g, -p), axis=-1)
+    mirrored = np.stack(backend.rfp(b, g, psi=-p), axis=-1)
     np.testing.assert_allclose(mirrored, values * [1, -1, 1], rtol=0,
                                atol=1e-9 * np.abs(values).max())
 
@@ -150,12 +150,12 @@ def test_rfp_matches_scipy_between_grid_points_and_folds_any_angle(table10):
     b, g = rng.uniform(-H, H, (2, 3000))
     p = rng.uniform(0, H, 3000)
     expected = RegularGridInterpolator((beta, gamma, psi), values)(np.column_stack([b, g, p]))
-    got = np.stack(backend.rfp(b, g, p), axis=-1)
+    got = np.stack(backend.rfp(b, g, psi=p), axis=-1)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * np.abs(values).max())
     for angles in rng.uniform(-8, 8, (100, 3)):
         fb, fg, fp, T = fold_angles(*angles)
-        np.testing.assert_allclose(np.array(backend.rfp(*angles)),
-                                   T @ np.array(backend.rfp(fb, fg, fp)), rtol=0,
+        np.testing.assert_allclose(np.array(backend.rfp(*angles[:2], psi=angles[2])),
+                                   T @ np.array(backend.rfp(fb, fg, psi=fp)), rtol=0,
                                    atol=1e-9 * np.abs(values).max())
 
 
