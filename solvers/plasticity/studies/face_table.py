@@ -83,7 +83,7 @@ def _upper_is_leading(beta, gamma, simulated_beta):
     return float(lead @ np.array([-np.sin(b), np.cos(b)])) > 0.0
 
 
-def write_table(step, journal, path, gammas=None):
+def write_table(step, journal, path, gammas=None, law="faces"):
     """The one-face table of the journal's cases (grid of ``step`` deg, complete): ``alpha`` the
     plate's upper face, ``lower_alpha`` its lower face (rft.backends.table), and the plate's
     own alpha kept as ``plate_alpha``."""
@@ -124,16 +124,19 @@ def write_table(step, journal, path, gammas=None):
           settings=settings, stderr=upper_err, wall_time=wall,
           case_function="solvers.plasticity.studies.face_table", overwrite=True)
     table = read_table(path)
-    attrs = dict(table.attrs, **{FACE_LAW: ONE_FACE})
     status = np.where(todo, PENDING, table.status).astype(table.status.dtype)
     for values in (upper, upper_err, lower, lower_err, plate, plate_err):
         values[todo] = np.nan
-    save_table(replace(table, alpha=upper, stderr=upper_err, status=status,
-                       extra={LOWER_ALPHA: lower, LOWER_STDERR: lower_err, "plate_alpha": plate,
-                              "plate_stderr": plate_err}, attrs=attrs),
-               path, overwrite=True)
-    print(f"wrote {path}: one-face table, {beta.size} x {gamma.size} cases, "
-          f"{int(todo.sum())} pending")
+    if law == "plate":  # the same runs as a plate law (both faces summed by the solver)
+        derived = replace(table, alpha=plate, stderr=plate_err, status=status)
+    else:
+        derived = replace(table, alpha=upper, stderr=upper_err, status=status,
+                          extra={LOWER_ALPHA: lower, LOWER_STDERR: lower_err,
+                                 "plate_alpha": plate, "plate_stderr": plate_err},
+                          attrs=dict(table.attrs, **{FACE_LAW: ONE_FACE}))
+    save_table(derived, path, overwrite=True)
+    print(f"wrote {path}: {'one-face' if law != 'plate' else 'plate'} table, "
+          f"{beta.size} x {gamma.size} cases, {int(todo.sum())} pending")
 
 
 def main(argv=None):
@@ -146,10 +149,12 @@ def main(argv=None):
     ap.add_argument("--gammas", default=None,
                     help="run only these gamma columns (deg, comma-separated)")
     ap.add_argument("--table", default=None, help="write the one-face table TABLE.h5 and stop")
+    ap.add_argument("--law", choices=("faces", "plate"), default="faces",
+                    help="with --table: the one-face law, or the plate law of the same runs")
     a = ap.parse_args(argv)
     if a.table:
         gammas = None if a.gammas is None else [float(g) for g in a.gammas.split(",")]
-        write_table(a.step, a.journal, a.table, gammas)
+        write_table(a.step, a.journal, a.table, gammas, a.law)
     else:
         gammas = None if a.gammas is None else [float(g) for g in a.gammas.split(",")]
         run(a.step, a.journal, a.workers, a.cells, a.preset, gammas)
