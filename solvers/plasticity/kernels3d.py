@@ -118,18 +118,33 @@ def _segment_hits_box(ax, ay, az, bx, by, bz, k, pos, rot, half):
     """True when the world segment a-b meets box k (closed), the field contact's test of
     whether a point and a node lie on the same side of the body's surface.
 
-    Slab clipping in the body frame. An axis of zero half extent is the plane of a
-    zero-thickness plate: the segment meets it only when a and b lie on different sides, an end
-    exactly on the plane counting as on the positive side (so a node on the plate belongs to
-    that side, and a point there sees it through the plate)."""
+    Slab clipping in the body frame (:func:`_body_segment_hits_box`)."""
     a0, a1, a2 = _to_body(ax, ay, az, k, pos, rot)
     b0, b1, b2 = _to_body(bx, by, bz, k, pos, rot)
+    return _body_segment_hits_box(a0, a1, a2, b0, b1, b2, half[k, 0], half[k, 1], half[k, 2])
+
+
+@njit(cache=True, inline="always")
+def _body_segment_hits_box(a0, a1, a2, b0, b1, b2, h0, h1, h2):
+    """True when the segment a-b, in the body frame of a box of half extents (h0, h1, h2),
+    meets the box (closed).
+
+    An axis of zero half extent is the plane of a zero-thickness plate: the segment meets it
+    only when a and b lie on different sides, an end exactly on the plane counting as on the
+    positive side (so a node on the plate belongs to that side, and a point there sees it
+    through the plate). Those sign tests come first: they need no division and reject most
+    segments (the answer is the same in any axis order: the clipped interval is an
+    intersection)."""
+    for axis in range(3):
+        if _pick(axis, h0, h1, h2) == 0.0:
+            if (_pick(axis, a0, a1, a2) >= 0.0) == (_pick(axis, b0, b1, b2) >= 0.0):
+                return False
     t_lo = 0.0
     t_hi = 1.0
     for axis in range(3):
         pa = _pick(axis, a0, a1, a2)
         pb = _pick(axis, b0, b1, b2)
-        h = half[k, axis]
+        h = _pick(axis, h0, h1, h2)
         u = pb - pa
         if h > 0.0:
             if u == 0.0:
@@ -141,8 +156,6 @@ def _segment_hits_box(ax, ay, az, bx, by, bz, k, pos, rot, half):
             if t1 > t2:
                 t1, t2 = t2, t1
         else:
-            if (pa >= 0.0) == (pb >= 0.0):
-                return False
             t1 = pa / (pa - pb)
             t2 = t1
         t_lo = max(t_lo, t1)
@@ -198,7 +211,9 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
     """Which of a point's 27 stencil nodes (base ix, iy, iz) lie through an intruder from it.
 
     Returns (mask, k, nx, ny, nz): the 27-bit mask, the nearest intruder within reach (-1 if
-    none) and the outward unit normal of its surface at the point."""
+    none) and the outward unit normal of its surface at the point. A node's bit is set when the
+    segment from the point to it meets any box of the intruder (:func:`_segment_hits_box`,
+    evaluated box by box with the point taken to each box's frame once)."""
     best = _nearest_intruder(px, py, pz, bodies[0], reach)
     if best < 0:
         return 0, -1, 0.0, 0.0, 0.0
@@ -208,14 +223,22 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
     mask = 0
     if sd > STENCIL_REACH * dx:  # no segment to a stencil node can meet the body
         return mask, best, nxo, nyo, nzo
-    for i in range(3):
-        xn = origin[0] + (ix + i) * dx
-        for j in range(3):
-            yn = origin[1] + (iy + j) * dx
-            for k in range(3):
-                zn = origin[2] + (iz + k) * dx
-                if _segment_hits_intruder(px, py, pz, xn, yn, zn, best, bodies):
-                    mask |= 1 << (9 * i + 3 * j + k)
+    _, start, count, qpos, qrot, qhalf, _ = bodies
+    for q in range(start[best], start[best] + count[best]):
+        h0, h1, h2 = qhalf[q, 0], qhalf[q, 1], qhalf[q, 2]
+        a0, a1, a2 = _to_body(px, py, pz, q, qpos, qrot)
+        for i in range(3):
+            xn = origin[0] + (ix + i) * dx
+            for j in range(3):
+                yn = origin[1] + (iy + j) * dx
+                for k in range(3):
+                    bit = 1 << (9 * i + 3 * j + k)
+                    if mask & bit:
+                        continue
+                    zn = origin[2] + (iz + k) * dx
+                    b0, b1, b2 = _to_body(xn, yn, zn, q, qpos, qrot)
+                    if _body_segment_hits_box(a0, a1, a2, b0, b1, b2, h0, h1, h2):
+                        mask |= bit
     return mask, best, nxo, nyo, nzo
 
 
@@ -319,7 +342,7 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
                                 b1[gi, gj, gk, F1_FRONT] += wm * pnx
                                 b1[gi, gj, gk, F1_FRONT + 1] += wm * pny
                                 b1[gi, gj, gk, F1_FRONT + 2] += wm * pnz
-                            q = row + k
+                            q = np.uint64(row + k)
                             bb[q, 0] += wm
                             bb[q, 1] += px_
                             bb[q, 2] += py_
@@ -585,7 +608,7 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
                             hy = grid1[gi, gj, gk, F1_MOM_STAR + 1]
                             hz = grid1[gi, gj, gk, F1_MOM_STAR + 2]
                         else:
-                            q = row + k
+                            q = np.uint64(row + k)
                             gx = gv[q, 1]
                             gy = gv[q, 2]
                             gz = gv[q, 3]
