@@ -243,6 +243,75 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
 
 
 # ---------------------------------------------------------------------------- P2G
+@njit(cache=True, inline="always")
+def _scatter(bb, b1, mask, near, kp, pn, node, frac, w, mom, force):
+    """Add one point's mass, APIC momentum m (v + C r) and force (stress . r), r = x_node -
+    x_p (the stress premultiplied by -dt V D^-1), to its 27 stencil nodes: to the block buffer
+    ``bb`` (nodes, 7; flat index (i ny + j) nz + k) or, for the nodes of ``mask``, to the
+    second field ``b1``. ``near`` (a constant at each call, so the far call compiles without
+    the tests): the point is near intruder ``kp``, whose outward normal at the point is pn;
+    its own-field nodes then add that normal to the second field's front normal.
+    Summed axis by axis so that the loop over the last axis does the least. The point's
+    values come packed: ``node`` = (ix, iy, iz, ny, nz), its base node and the grid's strides;
+    ``frac`` = (fx, fy, fz, dx); ``w`` its nine B-spline weights (x, y, z); ``mom`` = (m, m v,
+    m C row-major); ``force`` the premultiplied stress (xx, yy, zz, yz, xz, xy)."""
+    ix, iy, iz, ny, nz = node
+    fx, fy, fz, dx = frac
+    wx0, wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2 = w
+    m, mvx, mvy, mvz, a00, a01, a02, a10, a11, a12, a20, a21, a22 = mom
+    sxx, syy, szz, syz, sxz, sxy = force
+    pnx, pny, pnz = pn
+    for i in range(3):
+        wx = _pick(i, wx0, wx1, wx2)
+        dpx = (i - fx) * dx
+        pxi, pyi, pzi = mvx + a00 * dpx, mvy + a10 * dpx, mvz + a20 * dpx
+        fxi, fyi, fzi = sxx * dpx, sxy * dpx, sxz * dpx
+        for j in range(3):
+            wxy = wx * _pick(j, wy0, wy1, wy2)
+            dpy = (j - fy) * dx
+            pxj, pyj, pzj = pxi + a01 * dpy, pyi + a11 * dpy, pzi + a21 * dpy
+            fxj, fyj, fzj = fxi + sxy * dpy, fyi + syy * dpy, fzi + syz * dpy
+            row = ((ix + i) * ny + iy + j) * nz + iz
+            for k in range(3):
+                wn = wxy * _pick(k, wz0, wz1, wz2)
+                dpz = (k - fz) * dx
+                wm = wn * m
+                px_ = wn * (pxj + a02 * dpz)
+                py_ = wn * (pyj + a12 * dpz)
+                pz_ = wn * (pzj + a22 * dpz)
+                fx_ = wn * (fxj + sxz * dpz)
+                fy_ = wn * (fyj + syz * dpz)
+                fz_ = wn * (fzj + szz * dpz)
+                if near:
+                    gi, gj, gk = ix + i, iy + j, iz + k
+                    if mask & (1 << (9 * i + 3 * j + k)):
+                        c = b1[gi, gj, gk]
+                        c[F1_MASS] += wm
+                        c[F1_MOM] += px_ + fx_
+                        c[F1_MOM + 1] += py_ + fy_
+                        c[F1_MOM + 2] += pz_ + fz_
+                        c[F1_MOM_STAR] += px_
+                        c[F1_MOM_STAR + 1] += py_
+                        c[F1_MOM_STAR + 2] += pz_
+                        c[F1_NORMAL] += wm * pnx
+                        c[F1_NORMAL + 1] += wm * pny
+                        c[F1_NORMAL + 2] += wm * pnz
+                        c[F1_BODY] += wm * kp
+                        continue
+                    # the grains' own field next to a body: its outward normal
+                    b1[gi, gj, gk, F1_FRONT] += wm * pnx
+                    b1[gi, gj, gk, F1_FRONT + 1] += wm * pny
+                    b1[gi, gj, gk, F1_FRONT + 2] += wm * pnz
+                q = np.uint64(row + k)
+                bb[q, 0] += wm
+                bb[q, 1] += px_
+                bb[q, 2] += py_
+                bb[q, 3] += pz_
+                bb[q, 4] += fx_
+                bb[q, 5] += fy_
+                bb[q, 6] += fz_
+
+
 @njit(cache=True, parallel=True, fastmath=True)
 def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_star, buf,
          rows, bodies, reach, box, side_mask, grid1, buf1):
@@ -300,56 +369,16 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
             a00, a01, a02 = m * C[p, 0, 0], m * C[p, 0, 1], m * C[p, 0, 2]
             a10, a11, a12 = m * C[p, 1, 0], m * C[p, 1, 1], m * C[p, 1, 2]
             a20, a21, a22 = m * C[p, 2, 0], m * C[p, 2, 1], m * C[p, 2, 2]
-            # APIC momentum m (v + C r) and force (stress . r), r = x_node - x_p, summed axis by
-            # axis so the loop over the last axis does the least
-            for i in range(3):
-                wx = _pick(i, wx0, wx1, wx2)
-                dpx = (i - fx) * dx
-                pxi, pyi, pzi = mvx + a00 * dpx, mvy + a10 * dpx, mvz + a20 * dpx
-                fxi, fyi, fzi = sxx * dpx, sxy * dpx, sxz * dpx
-                for j in range(3):
-                    wxy = wx * _pick(j, wy0, wy1, wy2)
-                    dpy = (j - fy) * dx
-                    pxj, pyj, pzj = pxi + a01 * dpy, pyi + a11 * dpy, pzi + a21 * dpy
-                    fxj, fyj, fzj = fxi + sxy * dpy, fyi + syy * dpy, fzi + syz * dpy
-                    row = ((ix + i) * ny + iy + j) * nz + iz
-                    for k in range(3):
-                        w = wxy * _pick(k, wz0, wz1, wz2)
-                        dpz = (k - fz) * dx
-                        wm = w * m
-                        px_ = w * (pxj + a02 * dpz)
-                        py_ = w * (pyj + a12 * dpz)
-                        pz_ = w * (pzj + a22 * dpz)
-                        fx_ = w * (fxj + sxz * dpz)
-                        fy_ = w * (fyj + syz * dpz)
-                        fz_ = w * (fzj + szz * dpz)
-                        gi, gj, gk = ix + i, iy + j, iz + k
-                        if mask & (1 << (9 * i + 3 * j + k)):
-                            c = b1[gi, gj, gk]
-                            c[F1_MASS] += wm
-                            c[F1_MOM] += px_ + fx_
-                            c[F1_MOM + 1] += py_ + fy_
-                            c[F1_MOM + 2] += pz_ + fz_
-                            c[F1_MOM_STAR] += px_
-                            c[F1_MOM_STAR + 1] += py_
-                            c[F1_MOM_STAR + 2] += pz_
-                            c[F1_NORMAL] += wm * pnx
-                            c[F1_NORMAL + 1] += wm * pny
-                            c[F1_NORMAL + 2] += wm * pnz
-                            c[F1_BODY] += wm * kp
-                        else:
-                            if kp >= 0:  # the grains' own field next to a body: its normal
-                                b1[gi, gj, gk, F1_FRONT] += wm * pnx
-                                b1[gi, gj, gk, F1_FRONT + 1] += wm * pny
-                                b1[gi, gj, gk, F1_FRONT + 2] += wm * pnz
-                            q = np.uint64(row + k)
-                            bb[q, 0] += wm
-                            bb[q, 1] += px_
-                            bb[q, 2] += py_
-                            bb[q, 3] += pz_
-                            bb[q, 4] += fx_
-                            bb[q, 5] += fy_
-                            bb[q, 6] += fz_
+            node = (ix, iy, iz, ny, nz)
+            frac = (fx, fy, fz, dx)
+            w = (wx0, wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2)
+            mom = (m, mvx, mvy, mvz, a00, a01, a02, a10, a11, a12, a20, a21, a22)
+            force = (sxx, syy, szz, syz, sxz, sxy)
+            # a point far from every body (most) takes the loop without the side tests
+            if kp < 0:
+                _scatter(bb, b1, 0, False, -1, (0.0, 0.0, 0.0), node, frac, w, mom, force)
+            else:
+                _scatter(bb, b1, mask, True, kp, (pnx, pny, pnz), node, frac, w, mom, force)
     for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
@@ -585,54 +614,15 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
             iy, fy, wy0, wy1, wy2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
             iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 2] - origin[2]) * inv_dx)
             mask = side_mask[p]
-            # scalar accumulators (velocity, transferred velocity, C) stay in registers
-            vx = vy = vz = 0.0
-            sx = sy = sz = 0.0
-            c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0
-            for i in range(3):
-                wx = _pick(i, wx0, wx1, wx2)
-                dpx = (i - fx) * dx
-                for j in range(3):
-                    wxy = wx * _pick(j, wy0, wy1, wy2)
-                    dpy = (j - fy) * dx
-                    row = ((ix + i) * ny + iy + j) * nz + iz
-                    for k in range(3):
-                        w = wxy * _pick(k, wz0, wz1, wz2)
-                        dpz = (k - fz) * dx
-                        if mask & (1 << (9 * i + 3 * j + k)):
-                            gi, gj, gk = ix + i, iy + j, iz + k
-                            gx = grid1[gi, gj, gk, F1_MOM]
-                            gy = grid1[gi, gj, gk, F1_MOM + 1]
-                            gz = grid1[gi, gj, gk, F1_MOM + 2]
-                            hx = grid1[gi, gj, gk, F1_MOM_STAR]
-                            hy = grid1[gi, gj, gk, F1_MOM_STAR + 1]
-                            hz = grid1[gi, gj, gk, F1_MOM_STAR + 2]
-                        else:
-                            q = np.uint64(row + k)
-                            gx = gv[q, 1]
-                            gy = gv[q, 2]
-                            gz = gv[q, 3]
-                            hx = gs[q, 0]
-                            hy = gs[q, 1]
-                            hz = gs[q, 2]
-                        vx += w * gx
-                        vy += w * gy
-                        vz += w * gz
-                        sx += w * hx
-                        sy += w * hy
-                        sz += w * hz
-                        wgx = w * gx
-                        wgy = w * gy
-                        wgz = w * gz
-                        c00 += wgx * dpx
-                        c01 += wgx * dpy
-                        c02 += wgx * dpz
-                        c10 += wgy * dpx
-                        c11 += wgy * dpy
-                        c12 += wgy * dpz
-                        c20 += wgz * dpx
-                        c21 += wgz * dpy
-                        c22 += wgz * dpz
+            # a point with no node through a body (most) takes the loop without the mask test
+            if mask == 0:
+                (vx, vy, vz, sx, sy, sz, c00, c01, c02, c10, c11, c12, c20, c21,
+                 c22) = _gather(gv, gs, grid1, 0, False, ix, iy, iz, ny, nz, fx, fy, fz, wx0,
+                                wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2, dx)
+            else:
+                (vx, vy, vz, sx, sy, sz, c00, c01, c02, c10, c11, c12, c20, c21,
+                 c22) = _gather(gv, gs, grid1, mask, True, ix, iy, iz, ny, nz, fx, fy, fz, wx0,
+                                wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2, dx)
             v[p, 0] = vx + flip * (v[p, 0] - sx)
             v[p, 1] = vy + flip * (v[p, 1] - sy)
             v[p, 2] = vz + flip * (v[p, 2] - sz)
@@ -677,6 +667,64 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
         status[b, 1] = n_out
         status[b, 2] = n_nan
         status[b, 3] = n_held
+
+
+@njit(cache=True, inline="always")
+def _gather(gv, gs, grid1, mask, masked, ix, iy, iz, ny, nz, fx, fy, fz, wx0, wx1, wx2, wy0,
+            wy1, wy2, wz0, wz1, wz2, dx):
+    """One point's sums over its 27 stencil nodes: sum w v (3), sum w v_star (3) and
+    sum w v (x_node - x_p) (9, row-major), each node read from the main grid (``gv`` (nodes,
+    4), ``gs`` (nodes, 3), flat index (i ny + j) nz + k) or, where its bit of ``mask`` is set
+    and ``masked`` is True, from the second field ``grid1``. ``masked`` is a constant at each
+    call, so the unmasked call compiles without the test."""
+    vx = vy = vz = 0.0
+    sx = sy = sz = 0.0
+    c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0
+    for i in range(3):
+        wx = _pick(i, wx0, wx1, wx2)
+        dpx = (i - fx) * dx
+        for j in range(3):
+            wxy = wx * _pick(j, wy0, wy1, wy2)
+            dpy = (j - fy) * dx
+            row = ((ix + i) * ny + iy + j) * nz + iz
+            for k in range(3):
+                w = wxy * _pick(k, wz0, wz1, wz2)
+                dpz = (k - fz) * dx
+                if masked and mask & (1 << (9 * i + 3 * j + k)):
+                    gi, gj, gk = ix + i, iy + j, iz + k
+                    gx = grid1[gi, gj, gk, F1_MOM]
+                    gy = grid1[gi, gj, gk, F1_MOM + 1]
+                    gz = grid1[gi, gj, gk, F1_MOM + 2]
+                    hx = grid1[gi, gj, gk, F1_MOM_STAR]
+                    hy = grid1[gi, gj, gk, F1_MOM_STAR + 1]
+                    hz = grid1[gi, gj, gk, F1_MOM_STAR + 2]
+                else:
+                    q = np.uint64(row + k)
+                    gx = gv[q, 1]
+                    gy = gv[q, 2]
+                    gz = gv[q, 3]
+                    hx = gs[q, 0]
+                    hy = gs[q, 1]
+                    hz = gs[q, 2]
+                vx += w * gx
+                vy += w * gy
+                vz += w * gz
+                sx += w * hx
+                sy += w * hy
+                sz += w * hz
+                wgx = w * gx
+                wgy = w * gy
+                wgz = w * gz
+                c00 += wgx * dpx
+                c01 += wgx * dpy
+                c02 += wgx * dpz
+                c10 += wgy * dpx
+                c11 += wgy * dpy
+                c12 += wgy * dpz
+                c20 += wgz * dpx
+                c21 += wgz * dpy
+                c22 += wgz * dpz
+    return vx, vy, vz, sx, sy, sz, c00, c01, c02, c10, c11, c12, c20, c21, c22
 
 
 @njit(cache=True, inline="always")
