@@ -7,8 +7,13 @@ for the ratio, the node contact of sessions 1-3 (3-cell plate); then the 3D solv
 zero-thickness square plate (field contact). Prints a table, then one JSON object per figure as
 the last lines.
 
+On a machine shared with other jobs a thread count above one measures the load as much as the
+kernels: the 3D lines also give the CPU time the process got per second of wall time (2.0 = both
+threads ran all the time). ``--split`` adds the time of each phase of the 3D step (P2G, grid
+update, G2P, constitutive update), wall and CPU, per thread count.
+
 Run:  python benchmarks/bench_mpm.py [--dx DX] [--steps S] [--dx3d DX] [--steps3d S] [--rfp]
-      [--only3d]
+      [--only3d] [--split]
 """
 
 import argparse
@@ -35,31 +40,76 @@ def throughput(threads, dx=0.0025, steps=300, contact="field, zero-thickness pla
     return _timed_steps(sim, steps, warm=20)
 
 
-def _timed_steps(sim, steps, warm):
+def _timed_steps(sim, steps, warm, cpu=False):
     """(point updates/s, points) of ``steps`` steps once the plate moves (after ``warm`` steps
-    of settling, which compile the kernels, and ``warm`` of motion)."""
+    of settling, which compile the kernels, and ``warm`` of motion); ``cpu``: and the process
+    CPU time per wall second over them."""
+    _moving(sim, warm)
+    t0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(steps):
+        sim.step()
+    wall, used = time.perf_counter() - t0, time.process_time() - c0
+    out = (len(sim.x) * steps / wall, len(sim.x))
+    return out + (used / wall,) if cpu else out
+
+
+def _moving(sim, warm):
     sim.settle(duration=warm * sim.dt)
     sim.start_motion()
     for _ in range(warm):
         sim.step()
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        sim.step()
-    wall = time.perf_counter() - t0
-    return len(sim.x) * steps / wall, len(sim.x)
 
 
-def throughput_3d(threads, dx=0.01, steps=100):
-    """Point updates/s of the 3D step: a 5 cm square plate pushed down at 0.2 m/s through a
-    20 x 20 x 15 cm bed (48 000 points at the default dx of 1 cm)."""
+def _sim_3d(threads, dx):
+    """The 3D case: a 5 cm square plate pushed down at 0.2 m/s through a 20 x 20 x 15 cm bed
+    (48 000 points at the default dx of 1 cm)."""
     from solvers.plasticity.shapes3d import Plate3D
     from solvers.plasticity.simulation3d import Bed3D, Intruder3D, Simulation3D
     numba.set_num_threads(threads)
     bed = Bed3D(width=0.2, breadth=0.2, height=0.15, dx=dx)
     plate = Intruder3D(Plate3D(0.05, 0.05), position=(0.1, 0.1, 0.09), velocity=(0.0, 0.0, -0.2),
                        ramp_time=1e-3)
-    sim = Simulation3D(bed, GLASS_BEADS, [plate], threads=threads)
-    return _timed_steps(sim, steps, warm=10)
+    return Simulation3D(bed, GLASS_BEADS, [plate], threads=threads)
+
+
+def throughput_3d(threads, dx=0.01, steps=100):
+    """(point updates/s, points, CPU seconds per wall second) of the 3D step."""
+    return _timed_steps(_sim_3d(threads, dx), steps, warm=10, cpu=True)
+
+
+PHASES = ("_p2g", "_grid_update", "_g2p", "_constitutive_update")
+
+
+def split_3d(threads, dx=0.01, steps=40):
+    """Wall and CPU ms per step of each phase of the 3D step, and of the rest (the driver's
+    Python between them), best of three rounds of ``steps`` steps."""
+    sim = _sim_3d(threads, dx)
+    _moving(sim, 10)
+    best = {}
+    for _ in range(3):
+        wall = dict.fromkeys(PHASES + ("rest",), 0.0)
+        cpu = dict(wall)
+        for _ in range(steps):
+            t_step, c_step = time.perf_counter(), time.process_time()
+            sim._set_intruder_velocity()
+            for name in PHASES:
+                t0, c0 = time.perf_counter(), time.process_time()
+                getattr(sim, name)()
+                wall[name] += time.perf_counter() - t0
+                cpu[name] += time.process_time() - c0
+            sim._advance_intruders()
+            sim.time += sim.dt
+            sim.step_count += 1
+            wall["rest"] += time.perf_counter() - t_step
+            cpu["rest"] += time.process_time() - c_step
+        for name in PHASES:  # the rest: the whole step less its phases
+            wall["rest"] -= wall[name]
+            cpu["rest"] -= cpu[name]
+        for name in wall:
+            w, c = 1e3 * wall[name] / steps, 1e3 * cpu[name] / steps
+            if name not in best or w < best[name][0]:
+                best[name] = (w, c)
+    return best, len(sim.x)
 
 
 def main(argv=None):
@@ -70,6 +120,8 @@ def main(argv=None):
     ap.add_argument("--steps3d", type=int, default=100)
     ap.add_argument("--only3d", action="store_true", help="time the 3D step alone")
     ap.add_argument("--rfp", action="store_true", help="also time one production rfp case")
+    ap.add_argument("--split", action="store_true",
+                    help="also time each phase of the 3D step (wall and CPU ms per step)")
     a = ap.parse_args(argv)
     report = Report()
     nmax = numba.config.NUMBA_NUM_THREADS
@@ -83,11 +135,20 @@ def main(argv=None):
             report.add(f"mpm point updates ({contact})", rate, "1/s", th)
     base = None
     for th in sorted({1, nmax}):
-        rate, n = throughput_3d(th, a.dx3d, a.steps3d)
+        rate, n, busy = throughput_3d(th, a.dx3d, a.steps3d)
         base = rate if base is None else base
         print(f"3D, square zero-thickness plate: {n} points, {th} thread(s): {rate / 1e6:.2f} M point "
-              f"updates/s, speed-up {rate / base:.2f} over one thread")
+              f"updates/s, speed-up {rate / base:.2f} over one thread, {busy:.2f} CPU s per s")
         report.add("mpm3d point updates (field, zero-thickness square plate)", rate, "1/s", th)
+        report.add("mpm3d CPU seconds per wall second", busy, "1", th)
+    for th in sorted({1, nmax}) if a.split else ():
+        phases, n = split_3d(th, a.dx3d)
+        total = sum(w for w, _ in phases.values())
+        print(f"3D step, {th} thread(s), {n} points, ms per step (wall / CPU): " + ", ".join(
+            f"{name.strip('_')} {w:.2f} / {c:.2f}" for name, (w, c) in phases.items())
+            + f"; total {total:.2f} ms wall")
+        for name, (w, _) in phases.items():
+            report.add(f"mpm3d step phase {name.strip('_')} wall time", w * 1e-3, "s", th)
     if a.rfp:
         from solvers.plasticity import rfp
         numba.set_num_threads(nmax)

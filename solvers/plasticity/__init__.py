@@ -21,13 +21,22 @@ RegimeWarning                    a case outside the checked regime, or a long on
 plot_flow, plot_density          pictures (matplotlib, imported lazily)
 """
 
-from .errors import InputError, RegimeWarning, SimulationError
-from .material import GLASS_BEADS, Material
-from .shapes import Circle, Plate, Polygon, Segment, Union
-from .simulation import Bed, Intruder, Simulation, Snapshot
-from .shapes3d import Box, Plate3D, Union3D, rotation_xz, rotation_z
-from .simulation3d import Bed3D, Intruder3D, Simulation3D
-from .stats import batch_means
+import os as _os
+
+# numba's OpenMP threads spin at each barrier by default. On a machine shared with other jobs a
+# spinning thread takes the core its partner needs: two threads then ran 2-3x slower than one
+# (benchmarks/bench_mpm.py --only3d at load 3-4 on two cores: 0.7 M point updates/s against
+# 1.9 M with passive waiting). Passive waiting costs microseconds a barrier, a few per step. It
+# takes effect only if no OpenMP runtime is loaded yet in the process; a user's own setting wins.
+_os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+from .errors import InputError, RegimeWarning, SimulationError  # noqa: E402
+from .material import GLASS_BEADS, Material  # noqa: E402
+from .shapes import Circle, Plate, Polygon, Segment, Union  # noqa: E402
+from .simulation import Bed, Intruder, Simulation, Snapshot  # noqa: E402
+from .shapes3d import Box, Plate3D, Union3D, rotation_xz, rotation_z  # noqa: E402
+from .simulation3d import Bed3D, Intruder3D, Simulation3D  # noqa: E402
+from .stats import batch_means  # noqa: E402
 
 __all__ = ["Material", "GLASS_BEADS", "Bed", "Intruder", "Simulation", "Snapshot", "Circle",
            "Polygon", "Plate", "Segment", "Union", "rfp", "RFPResult", "batch_means", "InputError",
