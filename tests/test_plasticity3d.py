@@ -406,3 +406,48 @@ def test_union_of_two_plates_reports_each_part_and_keeps_the_mirror_symmetry():
     np.testing.assert_allclose(f[:, 1], f[:, 0] * [-1, 1, 1], rtol=0, atol=1e-9 * scale)
     np.testing.assert_allclose(apart.force_history()[1], f, rtol=0, atol=1e-9 * scale)
     assert f[-20:, 0, 2].mean() > 2.0  # a real force (N)
+
+
+def _hoe(**kw):
+    """The garden hoe of :mod:`solvers.plasticity.studies.scaling3d` at CI size: a vertical
+    3 cm square plate, its top edge at the surface, pushed horizontally (3 cells per length)."""
+    from solvers.plasticity.studies.scaling3d import hoe_force
+    settings = dict(length=0.03, cells=3, ppc=1, travel=0.15, threads=1)
+    settings.update(kw)
+    return hoe_force(**settings)
+
+
+def test_force_is_rho_g_L_cubed_times_a_shape_function_for_similar_discrete_problems():
+    """The seed's dimensional argument, F = rho_c g L^3 Psi(shape, mu): rho_c doubled, g doubled
+    at V sqrt 2, and the hoe and its bed doubled in size at V sqrt 2 (each keeps V dt / dx and
+    V^2 / g L; the stiffness follows rho_c g H) give the same F / (rho_c g L^3). rho_c x 2 is
+    the same discrete problem with every mass and stress doubled, bit for bit; the others
+    differ by round-off in dt. Any absolute scale hidden in the solver (a tolerance in Pa or
+    m/s, a fixed length) would break this; the studies' fixed-speed runs are the physics."""
+    from solvers.plasticity import Material
+    from solvers.plasticity.studies.scaling3d import exponent
+    rho, g, V = GLASS_BEADS.rho_c, 9.81, 0.2
+    base = np.array(_hoe()["force"])
+    assert base[0] < -0.5 and abs(base[1]) < 1e-9 * abs(base[0])  # resists the push (N)
+    heavy = np.array(_hoe(material=Material(GLASS_BEADS.mu_c, 2 * rho))["force"])
+    np.testing.assert_allclose(heavy / 2, base, rtol=0, atol=1e-13 * abs(base[0]))
+    strong = np.array(_hoe(gravity=2 * g, speed=V * np.sqrt(2))["force"])
+    np.testing.assert_allclose(strong / 2, base, rtol=0, atol=1e-9 * abs(base[0]))
+    big = np.array(_hoe(length=0.06, speed=V * np.sqrt(2))["force"])
+    assert abs(exponent([0.03, 0.06], [base, big]) - 3.0) < 1e-9
+
+
+def test_hoe_force_is_rate_independent_at_matched_v_over_dt():
+    """Half the speed at half the CFL number (the same V / dt, 4x the steps) gives the same force
+    within three combined standard errors. At 3 cells per length those are 10-25 % of the force
+    (the force still grows with travel in the window), so this catches a gross rate dependence
+    only; the study ``scaling3d rate`` gives the figure. In 2D the speed dependence at a fixed
+    time step is a time-step error that depends on V / dt (NOTES.md)."""
+    fast = _hoe(travel=0.3)
+    slow = _hoe(travel=0.3, speed=0.1, cfl=0.15)
+    f1, f2 = np.array(fast["force"]), np.array(slow["force"])
+    s1, s2 = np.array(fast["stderr"]), np.array(slow["stderr"])
+    assert slow["dt"] == pytest.approx(0.5 * fast["dt"], rel=0.01)
+    for a in (0, 2):  # along the push and up
+        assert s1[a] < 0.35 * abs(f1[a]) and s2[a] < 0.35 * abs(f2[a])  # not all noise
+        assert abs(f1[a] - f2[a]) < 3.0 * np.hypot(s1[a], s2[a]), (a, f1, f2, s1, s2)
