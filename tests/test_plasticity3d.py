@@ -18,7 +18,8 @@ SHAPE = tuple(c + 7 for c in CELLS)
 ORIGIN = np.full(3, -3 * DX)
 WALLS = np.array([3, 3 + CELLS[0], 3, 3 + CELLS[1], 3], np.int64)
 NO_BODIES = (np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)),
-             np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0, np.int64))
+             np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(0, np.int64),
+             np.zeros((0, 8)), np.zeros(0))
 
 
 def _random_rotation(rng):
@@ -451,3 +452,84 @@ def test_hoe_force_is_rate_independent_at_matched_v_over_dt():
     for a in (0, 2):  # along the push and up
         assert s1[a] < 0.35 * abs(f1[a]) and s2[a] < 0.35 * abs(f2[a])  # not all noise
         assert abs(f1[a] - f2[a]) < 3.0 * np.hypot(s1[a], s2[a]), (a, f1, f2, s1, s2)
+
+
+def _mesh_box(size):
+    import trimesh
+    from solvers.plasticity.shapes3d import Mesh3D
+    return Mesh3D(trimesh.creation.box(size))
+
+
+def _bodies_of(shape, position):
+    bed = Bed3D(width=0.12, breadth=0.1, height=0.1, dx=DX, ppc=1)
+    return Simulation3D(bed, GLASS_BEADS, [Intruder3D(shape, position=position)], threads=1)
+
+
+def test_sampled_mesh_distance_and_side_tests_match_the_exact_box():
+    """A trimesh box's sampled signed distance (lattice spacing h of half a cell) against the
+    exact box distance, and the point-to-node segment test against the exact box clipping, at
+    random points around it: trilinear interpolation of a distance is exact where the nearest
+    surface point lies on a face, and off by a fraction of h near edges and corners."""
+    size, position = (0.04, 0.03, 0.02), (0.0613, 0.0517, 0.0531)
+    exact = _bodies_of(Box(size), position)._bodies
+    mesh = _bodies_of(_mesh_box(size), position)._bodies
+    assert mesh[7][0] == K3.PRIM_GRID and exact[7][0] == K3.PRIM_BOX
+    rng = np.random.default_rng(5)
+    pts = np.array(position) + rng.uniform(-1, 1, (4000, 3)) * (np.array(size) / 2 + 2.5 * DX)
+    d_exact = np.array([K3._intruder_sdf(*p, 0, exact)[:4] for p in pts])
+    d_mesh = np.array([K3._intruder_sdf(*p, 0, mesh)[:4] for p in pts])
+    h = 0.5 * DX
+    err = np.abs(d_mesh[:, 0] - d_exact[:, 0])
+    outside = d_exact[:, 0] > 0
+    # outside, the distance is convex and its interpolant overestimates it round edges and
+    # corners (measured: at most 0.34 h, 99 % of points within 0.12 h); inside, the kink of
+    # the distance on the medial axis costs up to h / 2 (the interpolant is still negative)
+    assert err[outside].max() < 0.4 * h and np.percentile(err[outside], 99) < 0.15 * h
+    assert err[~outside].max() < 0.55 * h
+    inside_slab = np.abs(pts - position) < np.array(size) / 2 - h
+    on_face = (d_exact[:, 0] > 0) & (inside_slab.sum(axis=1) == 2)
+    assert err[on_face].max() < 1e-12  # a linear function is interpolated exactly
+    cos = np.einsum("ij,ij->i", d_mesh[:, 1:], d_exact[:, 1:])
+    assert np.median(cos) > 0.999 and np.mean(cos > 0.9) > 0.97
+    ends = pts[:, None] + rng.uniform(-1, 1, (len(pts), 1, 3)) * 2.0 * DX
+    hit_exact = np.array([K3._segment_hits_intruder(*a, *b[0], 0, exact) for a, b in zip(pts, ends)])
+    hit_mesh = np.array([K3._segment_hits_intruder(*a, *b[0], 0, mesh) for a, b in zip(pts, ends)])
+    assert 0.05 < hit_exact.mean() < 0.95, hit_exact.mean()
+    # the sampled box is the box with its edges and corners rounded off (the interpolant
+    # overestimates the distance there): some segments that graze an edge miss it (measured
+    # 33 of the 392 that hit the box, 0.8 % of all), none that misses the box hits it
+    assert np.mean(hit_exact != hit_mesh) < 0.01, np.mean(hit_exact != hit_mesh)
+    assert not np.any(hit_mesh & ~hit_exact)
+
+
+def test_trimesh_box_intruder_gives_the_box_force():
+    """The same box as a trimesh mesh (:class:`Mesh3D`, sampled distance) and as a
+    :class:`Box` (exact), pushed down 0.15 of its length through a bed at 1 cm: the mean
+    vertical force of the second half of the push agrees within 3 % (0.8 % measured), the
+    force history within 10 % of its peak at every sample."""
+    size = (0.04, 0.03, 0.02)
+    forces = []
+    for shape in (Box(size), _mesh_box(size)):
+        bed = Bed3D(width=0.12, breadth=0.1, height=0.1, dx=DX, ppc=1)
+        sim = Simulation3D(bed, GLASS_BEADS, [Intruder3D(shape, position=(0.0613, 0.0517, 0.0531),
+                                                         velocity=(0, 0, -0.2), ramp_time=2e-3)],
+                           threads=1)
+        sim.settle()
+        sim.run(0.15 * 0.04 / 0.2, record_every=5)
+        forces.append(sim.force_history()[1][:, 0])
+    box, mesh = forces
+    half = len(box) // 2
+    assert box[half:, 2].mean() > 10.0  # a real force (N)
+    assert mesh[half:, 2].mean() == pytest.approx(box[half:, 2].mean(), rel=0.03)
+    assert np.abs(mesh - box).max() < 0.1 * np.abs(box).max()
+
+
+def test_mesh_intruder_input_checks():
+    import trimesh
+    from solvers.plasticity.shapes3d import Mesh3D
+    open_mesh = trimesh.creation.box((0.02, 0.02, 0.02))
+    open_mesh.update_faces(np.arange(len(open_mesh.faces)) > 0)
+    with pytest.raises(InputError, match="watertight"):
+        Mesh3D(open_mesh)
+    with pytest.raises(InputError, match="trimesh"):
+        Mesh3D(np.zeros((3, 3)))

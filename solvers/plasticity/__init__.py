@@ -11,8 +11,9 @@ Material, GLASS_BEADS            material
 Bed, Intruder, Simulation        scenario
 Circle, Polygon, Plate, Union    intruder shapes (signed distance)
 rfp, RFPResult                   one resistive-force-plot case
-Bed3D, Intruder3D, Simulation3D  the 3D solver (simulation3d.py; box and plate intruders)
-Box, Plate3D, Union3D            3D intruder shapes (shapes3d.py; rotation_xz, rotation_z)
+Bed3D, Intruder3D, Simulation3D  the 3D solver (simulation3d.py; box, plate, mesh intruders)
+Box, Plate3D, Mesh3D, Union3D    3D intruder shapes (shapes3d.py; rotation_xz, rotation_z;
+                                 Mesh3D: a closed trimesh)
 rfp3d                            one 3D case (beta, gamma, psi): a rectangular plate, or one
                                  spanning a slab (plane strain)
 batch_means                      steady-state mean and standard error
@@ -34,14 +35,14 @@ from .errors import InputError, RegimeWarning, SimulationError  # noqa: E402
 from .material import GLASS_BEADS, Material  # noqa: E402
 from .shapes import Circle, Plate, Polygon, Segment, Union  # noqa: E402
 from .simulation import Bed, Intruder, Simulation, Snapshot  # noqa: E402
-from .shapes3d import Box, Plate3D, Union3D, rotation_xz, rotation_z  # noqa: E402
+from .shapes3d import Box, Mesh3D, Plate3D, Union3D, rotation_xz, rotation_z  # noqa: E402
 from .simulation3d import Bed3D, Intruder3D, Simulation3D  # noqa: E402
 from .stats import batch_means  # noqa: E402
 
 __all__ = ["Material", "GLASS_BEADS", "Bed", "Intruder", "Simulation", "Snapshot", "Circle",
            "Polygon", "Plate", "Segment", "Union", "rfp", "RFPResult", "batch_means", "InputError",
            "SimulationError", "RegimeWarning", "plot_flow", "plot_density", "Bed3D", "Intruder3D",
-           "Simulation3D", "Box", "Plate3D", "Union3D", "rotation_xz", "rotation_z",
+           "Simulation3D", "Box", "Mesh3D", "Plate3D", "Union3D", "rotation_xz", "rotation_z",
            "rfp3d"]
 
 

@@ -19,12 +19,17 @@ Layout of the state arrays (n material points, grid of nx by ny by nz nodes, nod
   intruders (components in :data:`F1_MASS` ...), and ``side_mask`` (n,) int64, each point's
   stencil nodes that are through a body (27 bits, bit 9 i + 3 j + k)
 
-Intruders are unions of boxes: ``bodies`` = (pos (m, 3) the intruders' centres, prim_start (m,)
-and prim_count (m,) each intruder's boxes, then per box: prim_pos (P, 3) its world centre,
-prim_rot (P, 3, 3) its rotation (columns: its axes in the world frame), prim_half (P, 3) its half
-extents, prim_part (P,) its part index). A zero half extent is a zero-thickness rectangular
-plate; a node exactly on it belongs to the side its axis points to (the 2D solver's rule: a node
-on a plate belongs to the side to its left).
+Intruders are unions of primitives, boxes or sampled signed distances: ``bodies`` = (pos (m, 3)
+the intruders' centres, prim_start (m,) and prim_count (m,) each intruder's primitives, then per
+primitive: prim_pos (P, 3) its world centre, prim_rot (P, 3, 3) its rotation (columns: its axes
+in the world frame), prim_half (P, 3) its half extents, prim_part (P,) its part index,
+prim_kind (P,) :data:`PRIM_BOX` or :data:`PRIM_GRID`, prim_grid (P, 8) a grid primitive's
+lattice (origin (3) in its frame, spacing, nodes n0, n1, n2, offset into ``sdf``), sdf (N,) the
+lattices' values). A box's zero half extent is a zero-thickness rectangular plate; a node
+exactly on it belongs to the side its axis points to (the 2D solver's rule: a node on a plate
+belongs to the side to its left). A grid primitive is a closed body (a mesh) whose signed
+distance was sampled once on a lattice (:class:`.shapes3d.Mesh3D`), read by trilinear
+interpolation.
 
 Kernels that loop over material points split them into ``n_blocks`` contiguous blocks run under
 ``prange``; P2G scatters into one grid buffer per block and reduces afterwards (no atomics,
@@ -50,6 +55,10 @@ F1_FRONT = 11        # mass-weighted outward normal of the near points of the fi
 F1_SIZE = 14
 
 NO_WALL = -(1 << 30)  # a wall index outside every grid: no upper wall in z
+
+PRIM_BOX = 0    # a box or zero-thickness plate, exact distance and clipping
+PRIM_GRID = 1   # a signed distance sampled on a lattice (a mesh)
+FAR = 1e30      # the distance read off a grid primitive's lattice: no surface near
 
 # Which components are the x, y, z components of vectors (reversed when folded at a wall).
 MAIN_AXIS = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], np.bool_)
@@ -165,14 +174,115 @@ def _body_segment_hits_box(a0, a1, a2, b0, b1, b2, h0, h1, h2):
     return True
 
 
+@njit(cache=True, inline="always")
+def _body_grid_sdf(b0, b1, b2, meta, q, sdf):
+    """Trilinear interpolation of grid primitive q's sampled signed distance at the body-frame
+    point b, and the interpolant's gradient (body frame, not normalised): (d, g0, g1, g2).
+    Off the lattice: (:data:`FAR`, 0, 0, 1)."""
+    h = meta[q, 3]
+    n0, n1, n2 = int(meta[q, 4]), int(meta[q, 5]), int(meta[q, 6])
+    u0 = (b0 - meta[q, 0]) / h
+    u1 = (b1 - meta[q, 1]) / h
+    u2 = (b2 - meta[q, 2]) / h
+    if not (0.0 <= u0 <= n0 - 1 and 0.0 <= u1 <= n1 - 1 and 0.0 <= u2 <= n2 - 1):
+        return FAR, 0.0, 0.0, 1.0
+    i = min(int(u0), n0 - 2)
+    j = min(int(u1), n1 - 2)
+    k = min(int(u2), n2 - 2)
+    f0, f1, f2 = u0 - i, u1 - j, u2 - k
+    base = int(meta[q, 7]) + (i * n1 + j) * n2 + k
+    c000 = sdf[base]
+    c001 = sdf[base + 1]
+    c010 = sdf[base + n2]
+    c011 = sdf[base + n2 + 1]
+    c100 = sdf[base + n1 * n2]
+    c101 = sdf[base + n1 * n2 + 1]
+    c110 = sdf[base + n1 * n2 + n2]
+    c111 = sdf[base + n1 * n2 + n2 + 1]
+    # along the last axis, then the middle, then the first
+    c00 = c000 + f2 * (c001 - c000)
+    c01 = c010 + f2 * (c011 - c010)
+    c10 = c100 + f2 * (c101 - c100)
+    c11 = c110 + f2 * (c111 - c110)
+    c0 = c00 + f1 * (c01 - c00)
+    c1 = c10 + f1 * (c11 - c10)
+    d = c0 + f0 * (c1 - c0)
+    g0 = (c1 - c0) / h
+    g1 = ((1.0 - f0) * (c01 - c00) + f0 * (c11 - c10)) / h
+    e0 = (1.0 - f1) * (c001 - c000) + f1 * (c011 - c010)
+    e1 = (1.0 - f1) * (c101 - c100) + f1 * (c111 - c110)
+    g2 = ((1.0 - f0) * e0 + f0 * e1) / h
+    return d, g0, g1, g2
+
+
+@njit(cache=True)
+def _grid_sdf(px, py, pz, q, pos, rot, meta, sdf):
+    """Signed distance (negative inside) of a world point to grid primitive q and the outward
+    unit normal there (the interpolant's gradient, world frame)."""
+    b0, b1, b2 = _to_body(px, py, pz, q, pos, rot)
+    d, g0, g1, g2 = _body_grid_sdf(b0, b1, b2, meta, q, sdf)
+    norm = np.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
+    if norm > 0.0:
+        g0, g1, g2 = g0 / norm, g1 / norm, g2 / norm
+    else:
+        g0, g1, g2 = 0.0, 0.0, 1.0
+    return (d, rot[q, 0, 0] * g0 + rot[q, 0, 1] * g1 + rot[q, 0, 2] * g2,
+            rot[q, 1, 0] * g0 + rot[q, 1, 1] * g1 + rot[q, 1, 2] * g2,
+            rot[q, 2, 0] * g0 + rot[q, 2, 1] * g1 + rot[q, 2, 2] * g2)
+
+
+@njit(cache=True)
+def _segment_hits_grid(ax, ay, az, bx, by, bz, q, pos, rot, meta, sdf):
+    """True when the world segment a-b reaches grid primitive q (its interpolated distance
+    <= 0 somewhere on it), the field contact's test for a sampled body.
+
+    Sphere tracing from a, by the distance read (at least a quarter of the lattice spacing a
+    step), then b itself: exact where the interpolant is a distance (1-Lipschitz); a body
+    thinner than the lattice spacing can be missed."""
+    a0, a1, a2 = _to_body(ax, ay, az, q, pos, rot)
+    b0, b1, b2 = _to_body(bx, by, bz, q, pos, rot)
+    u0, u1, u2 = b0 - a0, b1 - a1, b2 - a2
+    length = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    d_a = _body_grid_sdf(a0, a1, a2, meta, q, sdf)[0]
+    if d_a <= 0.0:
+        return True
+    if d_a > length:
+        return False
+    d_b = _body_grid_sdf(b0, b1, b2, meta, q, sdf)[0]
+    if d_b <= 0.0:
+        return True
+    if d_b > length:
+        return False
+    min_step = 0.25 * meta[q, 3]
+    t = 0.0
+    d = d_a
+    while True:
+        t += max(d, min_step)
+        if t >= length:
+            return False
+        r = t / length
+        d = _body_grid_sdf(a0 + r * u0, a1 + r * u1, a2 + r * u2, meta, q, sdf)[0]
+        if d <= 0.0:
+            return True
+
+
+@njit(cache=True, inline="always")
+def _prim_sdf(px, py, pz, q, bodies):
+    """(d, nx, ny, nz) of primitive q, a box or a grid."""
+    _, _, _, qpos, qrot, qhalf, _, qkind, qgrid, sdf = bodies
+    if qkind[q] == PRIM_BOX:
+        return _box_sdf(px, py, pz, q, qpos, qrot, qhalf)
+    return _grid_sdf(px, py, pz, q, qpos, qrot, qgrid, sdf)
+
+
 @njit(cache=True)
 def _intruder_sdf(px, py, pz, k, bodies):
     """Signed distance of a world point to intruder k (the union of its boxes), the outward
     normal there and the part index of the nearest box: (d, nx, ny, nz, part)."""
-    _, start, count, qpos, qrot, qhalf, qpart = bodies
+    start, count, qpart = bodies[1], bodies[2], bodies[6]
     best, bnx, bny, bnz, part = 1e300, 0.0, 0.0, 1.0, -1
     for q in range(start[k], start[k] + count[k]):
-        d, nxo, nyo, nzo = _box_sdf(px, py, pz, q, qpos, qrot, qhalf)
+        d, nxo, nyo, nzo = _prim_sdf(px, py, pz, q, bodies)
         if d < best:
             best, bnx, bny, bnz, part = d, nxo, nyo, nzo, qpart[q]
     return best, bnx, bny, bnz, part
@@ -180,10 +290,13 @@ def _intruder_sdf(px, py, pz, k, bodies):
 
 @njit(cache=True)
 def _segment_hits_intruder(ax, ay, az, bx, by, bz, k, bodies):
-    """True when the world segment a-b meets any box of intruder k."""
-    _, start, count, qpos, qrot, qhalf, _ = bodies
+    """True when the world segment a-b meets any primitive of intruder k."""
+    _, start, count, qpos, qrot, qhalf, _, qkind, qgrid, sdf = bodies
     for q in range(start[k], start[k] + count[k]):
-        if _segment_hits_box(ax, ay, az, bx, by, bz, q, qpos, qrot, qhalf):
+        if qkind[q] == PRIM_BOX:
+            if _segment_hits_box(ax, ay, az, bx, by, bz, q, qpos, qrot, qhalf):
+                return True
+        elif _segment_hits_grid(ax, ay, az, bx, by, bz, q, qpos, qrot, qgrid, sdf):
             return True
     return False
 
@@ -212,8 +325,9 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
 
     Returns (mask, k, nx, ny, nz): the 27-bit mask, the nearest intruder within reach (-1 if
     none) and the outward unit normal of its surface at the point. A node's bit is set when the
-    segment from the point to it meets any box of the intruder (:func:`_segment_hits_box`,
-    evaluated box by box with the point taken to each box's frame once)."""
+    segment from the point to it meets any primitive of the intruder (:func:`_segment_hits_box`,
+    evaluated box by box with the point taken to each box's frame once;
+    :func:`_segment_hits_grid`)."""
     best = _nearest_intruder(px, py, pz, bodies[0], reach)
     if best < 0:
         return 0, -1, 0.0, 0.0, 0.0
@@ -223,8 +337,20 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
     mask = 0
     if sd > STENCIL_REACH * dx:  # no segment to a stencil node can meet the body
         return mask, best, nxo, nyo, nzo
-    _, start, count, qpos, qrot, qhalf, _ = bodies
+    _, start, count, qpos, qrot, qhalf, _, qkind, qgrid, sdf = bodies
     for q in range(start[best], start[best] + count[best]):
+        if qkind[q] != PRIM_BOX:
+            for i in range(3):
+                xn = origin[0] + (ix + i) * dx
+                for j in range(3):
+                    yn = origin[1] + (iy + j) * dx
+                    for k in range(3):
+                        bit = 1 << (9 * i + 3 * j + k)
+                        if not mask & bit and _segment_hits_grid(
+                                px, py, pz, xn, yn, origin[2] + (iz + k) * dx, q, qpos, qrot,
+                                qgrid, sdf):
+                            mask |= bit
+            continue
         h0, h1, h2 = qhalf[q, 0], qhalf[q, 1], qhalf[q, 2]
         a0, a1, a2 = _to_body(px, py, pz, q, qpos, qrot)
         for i in range(3):

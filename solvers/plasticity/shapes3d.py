@@ -5,8 +5,9 @@ A :class:`Box` sits at ``centre`` in the body frame with its edges along the col
 ``rotation`` (default: the body axes); an :class:`~solvers.plasticity.simulation3d.Intruder3D`
 places the body with a position and a rotation. One zero edge makes a zero-thickness rectangular
 plate (the seed's rigid surface), which the field contact handles like the 2D solver's
-zero-thickness segment. A :class:`Union3D` of boxes is one rigid body whose parts (the boxes'
-``part`` names) report their forces separately, as the 2D ``Union`` does.
+zero-thickness segment. A :class:`Mesh3D` is a closed triangle mesh (trimesh), whose signed
+distance the solver samples once on a lattice. A :class:`Union3D` of these is one rigid body
+whose parts (their ``part`` names) report their forces separately, as the 2D ``Union`` does.
 """
 
 from dataclasses import dataclass, field
@@ -95,6 +96,88 @@ class Union3D:
         return out
 
 
+@dataclass
+class Mesh3D:
+    """A closed triangle mesh as a rigid body, in its body frame.
+
+    The solver samples the mesh's signed distance (``trimesh.proximity.signed_distance``) once,
+    on a lattice of spacing ``spacing`` grid cells covering the mesh and the band of grid around
+    it that the field contact reads, and interpolates it trilinearly (exact on the flat parts of
+    a surface; within a fraction of the spacing near edges and corners). The mesh must be
+    watertight; a part thinner than the spacing can be missed (zero-thickness plates are
+    :class:`Box` es).
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        Closed (watertight) mesh, vertices in the body frame (m).
+    part : str
+        Part name for the force records.
+    spacing : float
+        Lattice spacing in grid cells (default 0.5).
+    """
+
+    mesh: object
+    part: str = "body"
+    spacing: float = 0.5
+    kind = "grid"
+    centre = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        import trimesh
+        if not isinstance(self.mesh, trimesh.Trimesh):
+            raise InputError(f"Mesh3D needs a trimesh.Trimesh, got {type(self.mesh).__name__}")
+        if not self.mesh.is_watertight or not self.mesh.volume > 0:
+            raise InputError("Mesh3D needs a closed (watertight) mesh with positive volume "
+                             f"(watertight {self.mesh.is_watertight}, volume {self.mesh.volume:.3g})")
+        if not self.spacing > 0:
+            raise InputError(f"Mesh3D spacing must be > 0 cells, got {self.spacing}")
+        self.rotation = np.eye(3)
+        self._samples = {}
+
+    @property
+    def half(self):
+        """(3,) float: half extents of the mesh's bounding box about the body origin."""
+        return np.abs(self.mesh.bounds).max(axis=0)
+
+    def volume(self):
+        return float(self.mesh.volume)
+
+    def bound_radius(self):
+        return float(np.linalg.norm(self.mesh.vertices, axis=1).max())
+
+    def boxes(self):
+        return [self]
+
+    def min_feature(self):
+        return float(self.mesh.extents.min())
+
+    def corners(self):
+        """(8, 3) float: the corners of the mesh's bounding box."""
+        lo, hi = self.mesh.bounds
+        return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                         for z in (lo[2], hi[2])])
+
+    def sample(self, dx, margin):
+        """The signed distance (negative inside) on a lattice of spacing ``spacing * dx`` that
+        covers the mesh's bounds grown by ``margin`` (m). Cached per (dx, margin).
+
+        Returns (origin (3,), h, values (n0, n1, n2) float64)."""
+        key = (float(dx), float(margin))
+        if key not in self._samples:
+            import trimesh
+            h = self.spacing * dx
+            lo, hi = self.mesh.bounds
+            n = np.ceil((hi - lo + 2.0 * margin) / h).astype(int) + 1
+            origin = 0.5 * (lo + hi) - 0.5 * (n - 1) * h
+            axes = [origin[a] + h * np.arange(n[a]) for a in range(3)]
+            pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+            # trimesh's signed distance is positive inside
+            values = -trimesh.proximity.signed_distance(self.mesh, pts)
+            self._samples[key] = (origin, h, np.ascontiguousarray(values.reshape(tuple(n))))
+        return self._samples[key]
+
+
 def _check_rotation(rotation):
     rot = np.eye(3) if rotation is None else np.asarray(rotation, float)
     if rot.shape != (3, 3) or not np.allclose(rot.T @ rot, np.eye(3), atol=1e-9) \
@@ -129,5 +212,5 @@ def rotation_z(angle):
 
 
 def volumes_of(shape):
-    """dict part -> volume of a Box or Union3D (overlaps counted twice)."""
-    return Union3D([shape]).volumes() if isinstance(shape, Box) else shape.volumes()
+    """dict part -> volume of a Box, Mesh3D or Union3D (overlaps counted twice)."""
+    return shape.volumes() if isinstance(shape, Union3D) else Union3D([shape]).volumes()

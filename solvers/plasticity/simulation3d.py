@@ -12,8 +12,9 @@ settling, running, force records and checks; only the state, the grid and the fo
     G2P                  velocity (APIC + FLIP fraction) and velocity gradient back, advect, J
     constitutive update  seed Eq. S1/S2 (Jaumann trial stress, radial return, opening rule)
 
-Not yet in 3D: rotating intruders, shapes other than boxes (meshes, SDFs), the node contact,
-J-bar, snapshots.
+Intruders: boxes, zero-thickness plates and closed meshes (:class:`~.shapes3d.Mesh3D`, a
+trimesh whose signed distance is sampled once), and unions of them. Not yet in 3D: rotating
+intruders, the node contact, J-bar, snapshots.
 
 Example
 -------
@@ -88,11 +89,11 @@ class Bed3D:
 
 @dataclass
 class Intruder3D:
-    """A rigid box or plate moving at a prescribed velocity (no rotation in this version).
+    """A rigid body moving at a prescribed velocity (no rotation in this version).
 
     Parameters
     ----------
-    shape : Box or Union3D (:mod:`.shapes3d`)
+    shape : Box, Mesh3D or Union3D (:mod:`.shapes3d`)
     position : (3,) float, world position of the body origin (m)
     rotation : (3, 3) float or None, columns are the body axes in the world frame
         (:func:`.shapes3d.rotation_xz`); None is the identity
@@ -129,7 +130,7 @@ class Intruder3D:
 
 
 class Simulation3D(Simulation):
-    """Explicit 3D MPM of a granular bed with rigid intruders made of boxes.
+    """Explicit 3D MPM of a granular bed with rigid intruders (boxes, plates, meshes).
 
     Parameters as :class:`~solvers.plasticity.Simulation` (``bed`` a :class:`Bed3D`,
     ``intruders`` :class:`Intruder3D`), less the options the 3D solver does not have yet: the
@@ -193,6 +194,9 @@ class Simulation3D(Simulation):
         n = len(its)
         self.part_names = []
         start, count, off, rot, half, part, owner = [], [], [], [], [], [], []
+        kind, grid, values = [], [], [np.zeros(0)]
+        # a sampled body's lattice covers the band the kernels read (K3.NEAR_POINT cells)
+        margin = (K3.NEAR_POINT + 1.0) * self.bed.dx
         for k, it in enumerate(its):
             boxes = it.shape.boxes()
             start.append(len(owner))
@@ -205,13 +209,23 @@ class Simulation3D(Simulation):
                 off.append(it.rotation @ np.asarray(b.centre))
                 rot.append(it.rotation @ b.rotation)
                 half.append(b.half)
+                if getattr(b, "kind", "box") == "grid":
+                    origin, h, v = b.sample(self.bed.dx, margin)
+                    kind.append(K3.PRIM_GRID)
+                    grid.append(list(origin) + [h, *v.shape, sum(len(a) for a in values)])
+                    values.append(v.ravel())
+                else:
+                    kind.append(K3.PRIM_BOX)
+                    grid.append([0.0] * 8)
         self.int_pos = np.array([it.position for it in its], float).reshape(n, 3)
         self._prim_owner = np.asarray(owner, np.int64)
         self._prim_off = np.asarray(off, float).reshape(-1, 3)
         self._prim_pos = self.int_pos[self._prim_owner] + self._prim_off
         self._prim = (np.asarray(start, np.int64), np.asarray(count, np.int64), self._prim_pos,
                       np.asarray(rot, float).reshape(-1, 3, 3),
-                      np.asarray(half, float).reshape(-1, 3), np.asarray(part, np.int64))
+                      np.asarray(half, float).reshape(-1, 3), np.asarray(part, np.int64),
+                      np.asarray(kind, np.int64), np.asarray(grid, float).reshape(-1, 8),
+                      np.concatenate(values))
         self.int_vel = np.zeros((n, 3))
         self.int_angle = np.zeros(n)  # the 2D driver advances these; no rotation in 3D yet
         self.int_omega = np.zeros(n)
