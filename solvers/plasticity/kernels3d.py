@@ -266,23 +266,17 @@ def _segment_hits_grid(ax, ay, az, bx, by, bz, q, pos, rot, meta, sdf):
             return True
 
 
-@njit(cache=True, inline="always")
-def _prim_sdf(px, py, pz, q, bodies):
-    """(d, nx, ny, nz) of primitive q, a box or a grid."""
-    _, _, _, qpos, qrot, qhalf, _, qkind, qgrid, sdf = bodies
-    if qkind[q] == PRIM_BOX:
-        return _box_sdf(px, py, pz, q, qpos, qrot, qhalf)
-    return _grid_sdf(px, py, pz, q, qpos, qrot, qgrid, sdf)
-
-
 @njit(cache=True)
 def _intruder_sdf(px, py, pz, k, bodies):
     """Signed distance of a world point to intruder k (the union of its boxes), the outward
     normal there and the part index of the nearest box: (d, nx, ny, nz, part)."""
-    start, count, qpart = bodies[1], bodies[2], bodies[6]
+    _, start, count, qpos, qrot, qhalf, qpart, qkind, qgrid, sdf = bodies
     best, bnx, bny, bnz, part = 1e300, 0.0, 0.0, 1.0, -1
     for q in range(start[k], start[k] + count[k]):
-        d, nxo, nyo, nzo = _prim_sdf(px, py, pz, q, bodies)
+        if qkind[q] == PRIM_BOX:
+            d, nxo, nyo, nzo = _box_sdf(px, py, pz, q, qpos, qrot, qhalf)
+        else:
+            d, nxo, nyo, nzo = _grid_sdf(px, py, pz, q, qpos, qrot, qgrid, sdf)
         if d < best:
             best, bnx, bny, bnz, part = d, nxo, nyo, nzo, qpart[q]
     return best, bnx, bny, bnz, part

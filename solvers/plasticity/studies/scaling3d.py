@@ -18,11 +18,12 @@ and, from session 3 on, a known time-step error that depends on V / dt (NOTES.md
   expected), and at (V / 2, CFL) to show the V / dt effect beside it.
 * ``hoe``: the garden hoe at sizes L, all lengths of the bed scaled with it, at the same cells
   per length and the same speed (``--froude``: V proportional to sqrt(L), the exact similarity
-  of the discrete problem); prints the mean force over the window of travel and the exponent of
-  a least-squares fit |F| ~ L^n.
+  of the discrete problem; ``--same-dt``: the CFL number scaled so that every size runs at the
+  first size's time step, the same V / dt at the same V); prints the mean force over the window
+  of travel and the exponent of a least-squares fit |F| ~ L^n.
 
 Run:  python -m solvers.plasticity.studies.scaling3d {rhog,rate,hoe} [--cells N] [--ppc P]
-      [--travel T] [--threads T] [--sizes L1,L2,...] [--froude] [--out FILE.jsonl]
+      [--travel T] [--threads T] [--sizes L1,L2,...] [--froude | --same-dt] [--out FILE.jsonl]
 
 Each run appends one JSON line to ``--out`` if given.
 """
@@ -117,6 +118,9 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--sizes", default="0.04,0.06,0.08", help="hoe: plate sides L (m)")
     ap.add_argument("--froude", action="store_true", help="hoe: speed proportional to sqrt(L)")
+    ap.add_argument("--same-dt", action="store_true",
+                    help="hoe: CFL number proportional to 1/sqrt(L), so every size runs at the first "
+                         "size's time step (and V / dt) at a fixed speed")
     ap.add_argument("--speed", type=float, default=0.2, help="speed (m/s; hoe: at the first size)")
     ap.add_argument("--out", default=None, help="append each result to this JSON-lines file")
     a = ap.parse_args(argv)
@@ -150,12 +154,13 @@ def main(argv=None):
         forces = []
         for L in sizes:
             speed = V * np.sqrt(L / sizes[0]) if a.froude else V
-            r = hoe_force(L, speed=speed, **kw)
+            cfl = 0.3 * np.sqrt(sizes[0] / L) if a.same_dt else 0.3
+            r = hoe_force(L, speed=speed, cfl=cfl, **kw)
             forces.append(r["force"])
-            _record(a.out, dict(study="hoe", froude=a.froude, **r))
+            _record(a.out, dict(study="hoe", froude=a.froude, same_dt=a.same_dt, **r))
         n = exponent(sizes, forces)
-        _record(a.out, dict(study="hoe", froude=a.froude, sizes=sizes, cells=a.cells, ppc=a.ppc,
-                            travel=a.travel, exponent=n))
+        _record(a.out, dict(study="hoe", froude=a.froude, same_dt=a.same_dt, sizes=sizes,
+                            cells=a.cells, ppc=a.ppc, travel=a.travel, exponent=n))
 
 
 if __name__ == "__main__":
