@@ -19,12 +19,17 @@ Layout of the state arrays (n material points, grid of nx by ny by nz nodes, nod
   intruders (components in :data:`F1_MASS` ...), and ``side_mask`` (n,) int64, each point's
   stencil nodes that are through a body (27 bits, bit 9 i + 3 j + k)
 
-Intruders are unions of boxes: ``bodies`` = (pos (m, 3) the intruders' centres, prim_start (m,)
-and prim_count (m,) each intruder's boxes, then per box: prim_pos (P, 3) its world centre,
-prim_rot (P, 3, 3) its rotation (columns: its axes in the world frame), prim_half (P, 3) its half
-extents, prim_part (P,) its part index). A zero half extent is a zero-thickness rectangular
-plate; a node exactly on it belongs to the side its axis points to (the 2D solver's rule: a node
-on a plate belongs to the side to its left).
+Intruders are unions of primitives, boxes or sampled signed distances: ``bodies`` = (pos (m, 3)
+the intruders' centres, prim_start (m,) and prim_count (m,) each intruder's primitives, then per
+primitive: prim_pos (P, 3) its world centre, prim_rot (P, 3, 3) its rotation (columns: its axes
+in the world frame), prim_half (P, 3) its half extents, prim_part (P,) its part index,
+prim_kind (P,) :data:`PRIM_BOX` or :data:`PRIM_GRID`, prim_grid (P, 8) a grid primitive's
+lattice (origin (3) in its frame, spacing, nodes n0, n1, n2, offset into ``sdf``), sdf (N,) the
+lattices' values). A box's zero half extent is a zero-thickness rectangular plate; a node
+exactly on it belongs to the side its axis points to (the 2D solver's rule: a node on a plate
+belongs to the side to its left). A grid primitive is a closed body (a mesh) whose signed
+distance was sampled once on a lattice (:class:`.shapes3d.Mesh3D`), read by trilinear
+interpolation.
 
 Kernels that loop over material points split them into ``n_blocks`` contiguous blocks run under
 ``prange``; P2G scatters into one grid buffer per block and reduces afterwards (no atomics,
@@ -50,6 +55,10 @@ F1_FRONT = 11        # mass-weighted outward normal of the near points of the fi
 F1_SIZE = 14
 
 NO_WALL = -(1 << 30)  # a wall index outside every grid: no upper wall in z
+
+PRIM_BOX = 0    # a box or zero-thickness plate, exact distance and clipping
+PRIM_GRID = 1   # a signed distance sampled on a lattice (a mesh)
+FAR = 1e30      # the distance read off a grid primitive's lattice: no surface near
 
 # Which components are the x, y, z components of vectors (reversed when folded at a wall).
 MAIN_AXIS = np.array([[0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], np.bool_)
@@ -118,18 +127,33 @@ def _segment_hits_box(ax, ay, az, bx, by, bz, k, pos, rot, half):
     """True when the world segment a-b meets box k (closed), the field contact's test of
     whether a point and a node lie on the same side of the body's surface.
 
-    Slab clipping in the body frame. An axis of zero half extent is the plane of a
-    zero-thickness plate: the segment meets it only when a and b lie on different sides, an end
-    exactly on the plane counting as on the positive side (so a node on the plate belongs to
-    that side, and a point there sees it through the plate)."""
+    Slab clipping in the body frame (:func:`_body_segment_hits_box`)."""
     a0, a1, a2 = _to_body(ax, ay, az, k, pos, rot)
     b0, b1, b2 = _to_body(bx, by, bz, k, pos, rot)
+    return _body_segment_hits_box(a0, a1, a2, b0, b1, b2, half[k, 0], half[k, 1], half[k, 2])
+
+
+@njit(cache=True, inline="always")
+def _body_segment_hits_box(a0, a1, a2, b0, b1, b2, h0, h1, h2):
+    """True when the segment a-b, in the body frame of a box of half extents (h0, h1, h2),
+    meets the box (closed).
+
+    An axis of zero half extent is the plane of a zero-thickness plate: the segment meets it
+    only when a and b lie on different sides, an end exactly on the plane counting as on the
+    positive side (so a node on the plate belongs to that side, and a point there sees it
+    through the plate). Those sign tests come first: they need no division and reject most
+    segments (the answer is the same in any axis order: the clipped interval is an
+    intersection)."""
+    for axis in range(3):
+        if _pick(axis, h0, h1, h2) == 0.0:
+            if (_pick(axis, a0, a1, a2) >= 0.0) == (_pick(axis, b0, b1, b2) >= 0.0):
+                return False
     t_lo = 0.0
     t_hi = 1.0
     for axis in range(3):
         pa = _pick(axis, a0, a1, a2)
         pb = _pick(axis, b0, b1, b2)
-        h = half[k, axis]
+        h = _pick(axis, h0, h1, h2)
         u = pb - pa
         if h > 0.0:
             if u == 0.0:
@@ -141,8 +165,6 @@ def _segment_hits_box(ax, ay, az, bx, by, bz, k, pos, rot, half):
             if t1 > t2:
                 t1, t2 = t2, t1
         else:
-            if (pa >= 0.0) == (pb >= 0.0):
-                return False
             t1 = pa / (pa - pb)
             t2 = t1
         t_lo = max(t_lo, t1)
@@ -152,14 +174,109 @@ def _segment_hits_box(ax, ay, az, bx, by, bz, k, pos, rot, half):
     return True
 
 
+@njit(cache=True, inline="always")
+def _body_grid_sdf(b0, b1, b2, meta, q, sdf):
+    """Trilinear interpolation of grid primitive q's sampled signed distance at the body-frame
+    point b, and the interpolant's gradient (body frame, not normalised): (d, g0, g1, g2).
+    Off the lattice: (:data:`FAR`, 0, 0, 1)."""
+    h = meta[q, 3]
+    n0, n1, n2 = int(meta[q, 4]), int(meta[q, 5]), int(meta[q, 6])
+    u0 = (b0 - meta[q, 0]) / h
+    u1 = (b1 - meta[q, 1]) / h
+    u2 = (b2 - meta[q, 2]) / h
+    if not (0.0 <= u0 <= n0 - 1 and 0.0 <= u1 <= n1 - 1 and 0.0 <= u2 <= n2 - 1):
+        return FAR, 0.0, 0.0, 1.0
+    i = min(int(u0), n0 - 2)
+    j = min(int(u1), n1 - 2)
+    k = min(int(u2), n2 - 2)
+    f0, f1, f2 = u0 - i, u1 - j, u2 - k
+    base = int(meta[q, 7]) + (i * n1 + j) * n2 + k
+    c000 = sdf[base]
+    c001 = sdf[base + 1]
+    c010 = sdf[base + n2]
+    c011 = sdf[base + n2 + 1]
+    c100 = sdf[base + n1 * n2]
+    c101 = sdf[base + n1 * n2 + 1]
+    c110 = sdf[base + n1 * n2 + n2]
+    c111 = sdf[base + n1 * n2 + n2 + 1]
+    # along the last axis, then the middle, then the first
+    c00 = c000 + f2 * (c001 - c000)
+    c01 = c010 + f2 * (c011 - c010)
+    c10 = c100 + f2 * (c101 - c100)
+    c11 = c110 + f2 * (c111 - c110)
+    c0 = c00 + f1 * (c01 - c00)
+    c1 = c10 + f1 * (c11 - c10)
+    d = c0 + f0 * (c1 - c0)
+    g0 = (c1 - c0) / h
+    g1 = ((1.0 - f0) * (c01 - c00) + f0 * (c11 - c10)) / h
+    e0 = (1.0 - f1) * (c001 - c000) + f1 * (c011 - c010)
+    e1 = (1.0 - f1) * (c101 - c100) + f1 * (c111 - c110)
+    g2 = ((1.0 - f0) * e0 + f0 * e1) / h
+    return d, g0, g1, g2
+
+
+@njit(cache=True)
+def _grid_sdf(px, py, pz, q, pos, rot, meta, sdf):
+    """Signed distance (negative inside) of a world point to grid primitive q and the outward
+    unit normal there (the interpolant's gradient, world frame)."""
+    b0, b1, b2 = _to_body(px, py, pz, q, pos, rot)
+    d, g0, g1, g2 = _body_grid_sdf(b0, b1, b2, meta, q, sdf)
+    norm = np.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
+    if norm > 0.0:
+        g0, g1, g2 = g0 / norm, g1 / norm, g2 / norm
+    else:
+        g0, g1, g2 = 0.0, 0.0, 1.0
+    return (d, rot[q, 0, 0] * g0 + rot[q, 0, 1] * g1 + rot[q, 0, 2] * g2,
+            rot[q, 1, 0] * g0 + rot[q, 1, 1] * g1 + rot[q, 1, 2] * g2,
+            rot[q, 2, 0] * g0 + rot[q, 2, 1] * g1 + rot[q, 2, 2] * g2)
+
+
+@njit(cache=True)
+def _segment_hits_grid(ax, ay, az, bx, by, bz, q, pos, rot, meta, sdf):
+    """True when the world segment a-b reaches grid primitive q (its interpolated distance
+    <= 0 somewhere on it), the field contact's test for a sampled body.
+
+    Sphere tracing from a, by the distance read (at least a quarter of the lattice spacing a
+    step), then b itself: exact where the interpolant is a distance (1-Lipschitz); a body
+    thinner than the lattice spacing can be missed."""
+    a0, a1, a2 = _to_body(ax, ay, az, q, pos, rot)
+    b0, b1, b2 = _to_body(bx, by, bz, q, pos, rot)
+    u0, u1, u2 = b0 - a0, b1 - a1, b2 - a2
+    length = np.sqrt(u0 * u0 + u1 * u1 + u2 * u2)
+    d_a = _body_grid_sdf(a0, a1, a2, meta, q, sdf)[0]
+    if d_a <= 0.0:
+        return True
+    if d_a > length:
+        return False
+    d_b = _body_grid_sdf(b0, b1, b2, meta, q, sdf)[0]
+    if d_b <= 0.0:
+        return True
+    if d_b > length:
+        return False
+    min_step = 0.25 * meta[q, 3]
+    t = 0.0
+    d = d_a
+    while True:
+        t += max(d, min_step)
+        if t >= length:
+            return False
+        r = t / length
+        d = _body_grid_sdf(a0 + r * u0, a1 + r * u1, a2 + r * u2, meta, q, sdf)[0]
+        if d <= 0.0:
+            return True
+
+
 @njit(cache=True)
 def _intruder_sdf(px, py, pz, k, bodies):
     """Signed distance of a world point to intruder k (the union of its boxes), the outward
     normal there and the part index of the nearest box: (d, nx, ny, nz, part)."""
-    _, start, count, qpos, qrot, qhalf, qpart = bodies
+    _, start, count, qpos, qrot, qhalf, qpart, qkind, qgrid, sdf = bodies
     best, bnx, bny, bnz, part = 1e300, 0.0, 0.0, 1.0, -1
     for q in range(start[k], start[k] + count[k]):
-        d, nxo, nyo, nzo = _box_sdf(px, py, pz, q, qpos, qrot, qhalf)
+        if qkind[q] == PRIM_BOX:
+            d, nxo, nyo, nzo = _box_sdf(px, py, pz, q, qpos, qrot, qhalf)
+        else:
+            d, nxo, nyo, nzo = _grid_sdf(px, py, pz, q, qpos, qrot, qgrid, sdf)
         if d < best:
             best, bnx, bny, bnz, part = d, nxo, nyo, nzo, qpart[q]
     return best, bnx, bny, bnz, part
@@ -167,10 +284,13 @@ def _intruder_sdf(px, py, pz, k, bodies):
 
 @njit(cache=True)
 def _segment_hits_intruder(ax, ay, az, bx, by, bz, k, bodies):
-    """True when the world segment a-b meets any box of intruder k."""
-    _, start, count, qpos, qrot, qhalf, _ = bodies
+    """True when the world segment a-b meets any primitive of intruder k."""
+    _, start, count, qpos, qrot, qhalf, _, qkind, qgrid, sdf = bodies
     for q in range(start[k], start[k] + count[k]):
-        if _segment_hits_box(ax, ay, az, bx, by, bz, q, qpos, qrot, qhalf):
+        if qkind[q] == PRIM_BOX:
+            if _segment_hits_box(ax, ay, az, bx, by, bz, q, qpos, qrot, qhalf):
+                return True
+        elif _segment_hits_grid(ax, ay, az, bx, by, bz, q, qpos, qrot, qgrid, sdf):
             return True
     return False
 
@@ -198,7 +318,10 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
     """Which of a point's 27 stencil nodes (base ix, iy, iz) lie through an intruder from it.
 
     Returns (mask, k, nx, ny, nz): the 27-bit mask, the nearest intruder within reach (-1 if
-    none) and the outward unit normal of its surface at the point."""
+    none) and the outward unit normal of its surface at the point. A node's bit is set when the
+    segment from the point to it meets any primitive of the intruder (:func:`_segment_hits_box`,
+    evaluated box by box with the point taken to each box's frame once;
+    :func:`_segment_hits_grid`)."""
     best = _nearest_intruder(px, py, pz, bodies[0], reach)
     if best < 0:
         return 0, -1, 0.0, 0.0, 0.0
@@ -208,18 +331,107 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
     mask = 0
     if sd > STENCIL_REACH * dx:  # no segment to a stencil node can meet the body
         return mask, best, nxo, nyo, nzo
-    for i in range(3):
-        xn = origin[0] + (ix + i) * dx
-        for j in range(3):
-            yn = origin[1] + (iy + j) * dx
-            for k in range(3):
-                zn = origin[2] + (iz + k) * dx
-                if _segment_hits_intruder(px, py, pz, xn, yn, zn, best, bodies):
-                    mask |= 1 << (9 * i + 3 * j + k)
+    _, start, count, qpos, qrot, qhalf, _, qkind, qgrid, sdf = bodies
+    for q in range(start[best], start[best] + count[best]):
+        if qkind[q] != PRIM_BOX:
+            for i in range(3):
+                xn = origin[0] + (ix + i) * dx
+                for j in range(3):
+                    yn = origin[1] + (iy + j) * dx
+                    for k in range(3):
+                        bit = 1 << (9 * i + 3 * j + k)
+                        if not mask & bit and _segment_hits_grid(
+                                px, py, pz, xn, yn, origin[2] + (iz + k) * dx, q, qpos, qrot,
+                                qgrid, sdf):
+                            mask |= bit
+            continue
+        h0, h1, h2 = qhalf[q, 0], qhalf[q, 1], qhalf[q, 2]
+        a0, a1, a2 = _to_body(px, py, pz, q, qpos, qrot)
+        for i in range(3):
+            xn = origin[0] + (ix + i) * dx
+            for j in range(3):
+                yn = origin[1] + (iy + j) * dx
+                for k in range(3):
+                    bit = 1 << (9 * i + 3 * j + k)
+                    if mask & bit:
+                        continue
+                    zn = origin[2] + (iz + k) * dx
+                    b0, b1, b2 = _to_body(xn, yn, zn, q, qpos, qrot)
+                    if _body_segment_hits_box(a0, a1, a2, b0, b1, b2, h0, h1, h2):
+                        mask |= bit
     return mask, best, nxo, nyo, nzo
 
 
 # ---------------------------------------------------------------------------- P2G
+@njit(cache=True, inline="always")
+def _scatter(bb, b1, mask, near, kp, pn, node, frac, w, mom, force):
+    """Add one point's mass, APIC momentum m (v + C r) and force (stress . r), r = x_node -
+    x_p (the stress premultiplied by -dt V D^-1), to its 27 stencil nodes: to the block buffer
+    ``bb`` (nodes, 7; flat index (i ny + j) nz + k) or, for the nodes of ``mask``, to the
+    second field ``b1``. ``near`` (a constant at each call, so the far call compiles without
+    the tests): the point is near intruder ``kp``, whose outward normal at the point is pn;
+    its own-field nodes then add that normal to the second field's front normal.
+    Summed axis by axis so that the loop over the last axis does the least. The point's
+    values come packed: ``node`` = (ix, iy, iz, ny, nz), its base node and the grid's strides;
+    ``frac`` = (fx, fy, fz, dx); ``w`` its nine B-spline weights (x, y, z); ``mom`` = (m, m v,
+    m C row-major); ``force`` the premultiplied stress (xx, yy, zz, yz, xz, xy)."""
+    ix, iy, iz, ny, nz = node
+    fx, fy, fz, dx = frac
+    wx0, wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2 = w
+    m, mvx, mvy, mvz, a00, a01, a02, a10, a11, a12, a20, a21, a22 = mom
+    sxx, syy, szz, syz, sxz, sxy = force
+    pnx, pny, pnz = pn
+    for i in range(3):
+        wx = _pick(i, wx0, wx1, wx2)
+        dpx = (i - fx) * dx
+        pxi, pyi, pzi = mvx + a00 * dpx, mvy + a10 * dpx, mvz + a20 * dpx
+        fxi, fyi, fzi = sxx * dpx, sxy * dpx, sxz * dpx
+        for j in range(3):
+            wxy = wx * _pick(j, wy0, wy1, wy2)
+            dpy = (j - fy) * dx
+            pxj, pyj, pzj = pxi + a01 * dpy, pyi + a11 * dpy, pzi + a21 * dpy
+            fxj, fyj, fzj = fxi + sxy * dpy, fyi + syy * dpy, fzi + syz * dpy
+            row = ((ix + i) * ny + iy + j) * nz + iz
+            for k in range(3):
+                wn = wxy * _pick(k, wz0, wz1, wz2)
+                dpz = (k - fz) * dx
+                wm = wn * m
+                px_ = wn * (pxj + a02 * dpz)
+                py_ = wn * (pyj + a12 * dpz)
+                pz_ = wn * (pzj + a22 * dpz)
+                fx_ = wn * (fxj + sxz * dpz)
+                fy_ = wn * (fyj + syz * dpz)
+                fz_ = wn * (fzj + szz * dpz)
+                if near:
+                    gi, gj, gk = ix + i, iy + j, iz + k
+                    if mask & (1 << (9 * i + 3 * j + k)):
+                        c = b1[gi, gj, gk]
+                        c[F1_MASS] += wm
+                        c[F1_MOM] += px_ + fx_
+                        c[F1_MOM + 1] += py_ + fy_
+                        c[F1_MOM + 2] += pz_ + fz_
+                        c[F1_MOM_STAR] += px_
+                        c[F1_MOM_STAR + 1] += py_
+                        c[F1_MOM_STAR + 2] += pz_
+                        c[F1_NORMAL] += wm * pnx
+                        c[F1_NORMAL + 1] += wm * pny
+                        c[F1_NORMAL + 2] += wm * pnz
+                        c[F1_BODY] += wm * kp
+                        continue
+                    # the grains' own field next to a body: its outward normal
+                    b1[gi, gj, gk, F1_FRONT] += wm * pnx
+                    b1[gi, gj, gk, F1_FRONT + 1] += wm * pny
+                    b1[gi, gj, gk, F1_FRONT + 2] += wm * pnz
+                q = np.uint64(row + k)
+                bb[q, 0] += wm
+                bb[q, 1] += px_
+                bb[q, 2] += py_
+                bb[q, 3] += pz_
+                bb[q, 4] += fx_
+                bb[q, 5] += fy_
+                bb[q, 6] += fz_
+
+
 @njit(cache=True, parallel=True, fastmath=True)
 def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_star, buf,
          rows, bodies, reach, box, side_mask, grid1, buf1):
@@ -277,56 +489,16 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
             a00, a01, a02 = m * C[p, 0, 0], m * C[p, 0, 1], m * C[p, 0, 2]
             a10, a11, a12 = m * C[p, 1, 0], m * C[p, 1, 1], m * C[p, 1, 2]
             a20, a21, a22 = m * C[p, 2, 0], m * C[p, 2, 1], m * C[p, 2, 2]
-            # APIC momentum m (v + C r) and force (stress . r), r = x_node - x_p, summed axis by
-            # axis so the loop over the last axis does the least
-            for i in range(3):
-                wx = _pick(i, wx0, wx1, wx2)
-                dpx = (i - fx) * dx
-                pxi, pyi, pzi = mvx + a00 * dpx, mvy + a10 * dpx, mvz + a20 * dpx
-                fxi, fyi, fzi = sxx * dpx, sxy * dpx, sxz * dpx
-                for j in range(3):
-                    wxy = wx * _pick(j, wy0, wy1, wy2)
-                    dpy = (j - fy) * dx
-                    pxj, pyj, pzj = pxi + a01 * dpy, pyi + a11 * dpy, pzi + a21 * dpy
-                    fxj, fyj, fzj = fxi + sxy * dpy, fyi + syy * dpy, fzi + syz * dpy
-                    row = ((ix + i) * ny + iy + j) * nz + iz
-                    for k in range(3):
-                        w = wxy * _pick(k, wz0, wz1, wz2)
-                        dpz = (k - fz) * dx
-                        wm = w * m
-                        px_ = w * (pxj + a02 * dpz)
-                        py_ = w * (pyj + a12 * dpz)
-                        pz_ = w * (pzj + a22 * dpz)
-                        fx_ = w * (fxj + sxz * dpz)
-                        fy_ = w * (fyj + syz * dpz)
-                        fz_ = w * (fzj + szz * dpz)
-                        gi, gj, gk = ix + i, iy + j, iz + k
-                        if mask & (1 << (9 * i + 3 * j + k)):
-                            c = b1[gi, gj, gk]
-                            c[F1_MASS] += wm
-                            c[F1_MOM] += px_ + fx_
-                            c[F1_MOM + 1] += py_ + fy_
-                            c[F1_MOM + 2] += pz_ + fz_
-                            c[F1_MOM_STAR] += px_
-                            c[F1_MOM_STAR + 1] += py_
-                            c[F1_MOM_STAR + 2] += pz_
-                            c[F1_NORMAL] += wm * pnx
-                            c[F1_NORMAL + 1] += wm * pny
-                            c[F1_NORMAL + 2] += wm * pnz
-                            c[F1_BODY] += wm * kp
-                        else:
-                            if kp >= 0:  # the grains' own field next to a body: its normal
-                                b1[gi, gj, gk, F1_FRONT] += wm * pnx
-                                b1[gi, gj, gk, F1_FRONT + 1] += wm * pny
-                                b1[gi, gj, gk, F1_FRONT + 2] += wm * pnz
-                            q = row + k
-                            bb[q, 0] += wm
-                            bb[q, 1] += px_
-                            bb[q, 2] += py_
-                            bb[q, 3] += pz_
-                            bb[q, 4] += fx_
-                            bb[q, 5] += fy_
-                            bb[q, 6] += fz_
+            node = (ix, iy, iz, ny, nz)
+            frac = (fx, fy, fz, dx)
+            w = (wx0, wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2)
+            mom = (m, mvx, mvy, mvz, a00, a01, a02, a10, a11, a12, a20, a21, a22)
+            force = (sxx, syy, szz, syz, sxz, sxy)
+            # a point far from every body (most) takes the loop without the side tests
+            if kp < 0:
+                _scatter(bb, b1, 0, False, -1, (0.0, 0.0, 0.0), node, frac, w, mom, force)
+            else:
+                _scatter(bb, b1, mask, True, kp, (pnx, pny, pnz), node, frac, w, mom, force)
     for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
@@ -562,54 +734,15 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
             iy, fy, wy0, wy1, wy2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
             iz, fz, wz0, wz1, wz2 = _bspline_weights((x[p, 2] - origin[2]) * inv_dx)
             mask = side_mask[p]
-            # scalar accumulators (velocity, transferred velocity, C) stay in registers
-            vx = vy = vz = 0.0
-            sx = sy = sz = 0.0
-            c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0
-            for i in range(3):
-                wx = _pick(i, wx0, wx1, wx2)
-                dpx = (i - fx) * dx
-                for j in range(3):
-                    wxy = wx * _pick(j, wy0, wy1, wy2)
-                    dpy = (j - fy) * dx
-                    row = ((ix + i) * ny + iy + j) * nz + iz
-                    for k in range(3):
-                        w = wxy * _pick(k, wz0, wz1, wz2)
-                        dpz = (k - fz) * dx
-                        if mask & (1 << (9 * i + 3 * j + k)):
-                            gi, gj, gk = ix + i, iy + j, iz + k
-                            gx = grid1[gi, gj, gk, F1_MOM]
-                            gy = grid1[gi, gj, gk, F1_MOM + 1]
-                            gz = grid1[gi, gj, gk, F1_MOM + 2]
-                            hx = grid1[gi, gj, gk, F1_MOM_STAR]
-                            hy = grid1[gi, gj, gk, F1_MOM_STAR + 1]
-                            hz = grid1[gi, gj, gk, F1_MOM_STAR + 2]
-                        else:
-                            q = row + k
-                            gx = gv[q, 1]
-                            gy = gv[q, 2]
-                            gz = gv[q, 3]
-                            hx = gs[q, 0]
-                            hy = gs[q, 1]
-                            hz = gs[q, 2]
-                        vx += w * gx
-                        vy += w * gy
-                        vz += w * gz
-                        sx += w * hx
-                        sy += w * hy
-                        sz += w * hz
-                        wgx = w * gx
-                        wgy = w * gy
-                        wgz = w * gz
-                        c00 += wgx * dpx
-                        c01 += wgx * dpy
-                        c02 += wgx * dpz
-                        c10 += wgy * dpx
-                        c11 += wgy * dpy
-                        c12 += wgy * dpz
-                        c20 += wgz * dpx
-                        c21 += wgz * dpy
-                        c22 += wgz * dpz
+            # a point with no node through a body (most) takes the loop without the mask test
+            if mask == 0:
+                (vx, vy, vz, sx, sy, sz, c00, c01, c02, c10, c11, c12, c20, c21,
+                 c22) = _gather(gv, gs, grid1, 0, False, ix, iy, iz, ny, nz, fx, fy, fz, wx0,
+                                wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2, dx)
+            else:
+                (vx, vy, vz, sx, sy, sz, c00, c01, c02, c10, c11, c12, c20, c21,
+                 c22) = _gather(gv, gs, grid1, mask, True, ix, iy, iz, ny, nz, fx, fy, fz, wx0,
+                                wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2, dx)
             v[p, 0] = vx + flip * (v[p, 0] - sx)
             v[p, 1] = vy + flip * (v[p, 1] - sy)
             v[p, 2] = vz + flip * (v[p, 2] - sz)
@@ -654,6 +787,64 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
         status[b, 1] = n_out
         status[b, 2] = n_nan
         status[b, 3] = n_held
+
+
+@njit(cache=True, inline="always")
+def _gather(gv, gs, grid1, mask, masked, ix, iy, iz, ny, nz, fx, fy, fz, wx0, wx1, wx2, wy0,
+            wy1, wy2, wz0, wz1, wz2, dx):
+    """One point's sums over its 27 stencil nodes: sum w v (3), sum w v_star (3) and
+    sum w v (x_node - x_p) (9, row-major), each node read from the main grid (``gv`` (nodes,
+    4), ``gs`` (nodes, 3), flat index (i ny + j) nz + k) or, where its bit of ``mask`` is set
+    and ``masked`` is True, from the second field ``grid1``. ``masked`` is a constant at each
+    call, so the unmasked call compiles without the test."""
+    vx = vy = vz = 0.0
+    sx = sy = sz = 0.0
+    c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0
+    for i in range(3):
+        wx = _pick(i, wx0, wx1, wx2)
+        dpx = (i - fx) * dx
+        for j in range(3):
+            wxy = wx * _pick(j, wy0, wy1, wy2)
+            dpy = (j - fy) * dx
+            row = ((ix + i) * ny + iy + j) * nz + iz
+            for k in range(3):
+                w = wxy * _pick(k, wz0, wz1, wz2)
+                dpz = (k - fz) * dx
+                if masked and mask & (1 << (9 * i + 3 * j + k)):
+                    gi, gj, gk = ix + i, iy + j, iz + k
+                    gx = grid1[gi, gj, gk, F1_MOM]
+                    gy = grid1[gi, gj, gk, F1_MOM + 1]
+                    gz = grid1[gi, gj, gk, F1_MOM + 2]
+                    hx = grid1[gi, gj, gk, F1_MOM_STAR]
+                    hy = grid1[gi, gj, gk, F1_MOM_STAR + 1]
+                    hz = grid1[gi, gj, gk, F1_MOM_STAR + 2]
+                else:
+                    q = np.uint64(row + k)
+                    gx = gv[q, 1]
+                    gy = gv[q, 2]
+                    gz = gv[q, 3]
+                    hx = gs[q, 0]
+                    hy = gs[q, 1]
+                    hz = gs[q, 2]
+                vx += w * gx
+                vy += w * gy
+                vz += w * gz
+                sx += w * hx
+                sy += w * hy
+                sz += w * hz
+                wgx = w * gx
+                wgy = w * gy
+                wgz = w * gz
+                c00 += wgx * dpx
+                c01 += wgx * dpy
+                c02 += wgx * dpz
+                c10 += wgy * dpx
+                c11 += wgy * dpy
+                c12 += wgy * dpz
+                c20 += wgz * dpx
+                c21 += wgz * dpy
+                c22 += wgz * dpz
+    return vx, vy, vz, sx, sy, sz, c00, c01, c02, c10, c11, c12, c20, c21, c22
 
 
 @njit(cache=True, inline="always")
