@@ -60,7 +60,9 @@ class GranularMedium:
         Forces are averaged from this fraction of the travel (plus half the ramp) to the end.
     margin : float
         Grains around the body on every side, as a multiple of its extent (room for the
-        failure zones). Parts alone run in the whole body's bed.
+        failure zones). Parts alone run in the whole body's bed. A body moving sideways or up
+        needs 1.6 or more: a circle moving sideways in a bed of margin 0.8 got four times the
+        lift it gets at 1.6 (solvers/check/studies/README.md, session 6).
     ppc : int
         Material points per cell per direction.
     table : str or path-like, optional
