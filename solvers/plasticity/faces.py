@@ -81,9 +81,8 @@ class FaceSensor:
 
     def static_force(self, depth):
         """(n, 2 faces, 2) the geostatic force on each face at plate-centre ``depth`` (n,)."""
-        mat = self.sim.material
-        szz = -mat.rho_c * self.sim.g * np.asarray(depth, float)
-        sxx = (1.0 - mat.mu_c) * szz
+        szz, k0, _ = self.sim._geostatic(np.asarray(depth, float))  # the bed's own K0 start
+        sxx = k0 * szz
         traction = np.stack([sxx * self.lead[0], szz * self.lead[1]], axis=-1) * self.length
         return np.stack([traction, -traction], axis=1)
 
