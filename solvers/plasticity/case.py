@@ -271,7 +271,8 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
                      contact_model=contact_model, start=start, contact_front=contact_front,
                      elastic_strain=elastic_strain)
     track_progress(sim, f"rfp beta={np.degrees(beta):.3g} gamma={np.degrees(gamma):.3g} deg")
-    faces = FaceSensor(sim, lead, length) if contact_model == "field" else None
+    faces = (FaceSensor(sim, lead, length, start=(x0, z0), from_travel=window_start * D)
+             if contact_model == "field" else None)
     sim.settle()
     duration = D / speed + 0.5 * intruder.ramp_time
     sim.run(duration, record_every=10)

@@ -39,23 +39,34 @@ class FaceSensor:
         Outward unit normal of the leading face (x, z).
     length : float
         Plate length (m), for the static part.
+    start : (2,) float, optional
+        The plate centre at the start; with ``from_travel``, steps before the plate has moved
+        that far (m) are not recorded (the steady window is all :meth:`alpha` uses).
+    from_travel : float
     """
 
-    def __init__(self, sim, lead, length):
+    def __init__(self, sim, lead, length, start=None, from_travel=0.0):
         if sim.contact_model != "field":
             raise ValueError("the faces of a plate are told apart by the field contact only")
         self.sim = sim
         self.lead = np.asarray(lead, float) / np.linalg.norm(lead)
         self.length = float(length)
         self._time, self._position, self._force = [], [], []
+        self._start = None if start is None else np.asarray(start, float)
+        self._from_travel = float(from_travel)
         grid_update = sim._grid_update
 
         def grid_update_with_sensor():
             grid_update()
-            if sim.motion_time is not None:
+            if sim.motion_time is not None and self._in_window():
                 self._record()
 
         sim._grid_update = grid_update_with_sensor
+
+    def _in_window(self):
+        if self._start is None:
+            return True
+        return np.hypot(*(self.sim.int_pos[0] - self._start)) >= self._from_travel
 
     def _record(self):
         sim = self.sim
