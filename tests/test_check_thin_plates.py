@@ -134,3 +134,14 @@ def test_zero_thickness_v_and_flat_pair_run_with_the_field_contact(thin_runs, sh
     assert np.all(np.abs(inside[:, 0]) > 0.1 * abs(force[0]))
     assert np.allclose(inside.sum(axis=0), force)  # the parts make up the whole
     assert np.isfinite(r["superposition_error"]) and r["rft_error"] is not None
+
+
+def test_a_grid_limit_table_gives_the_direct_runs_its_finest_grid(tmp_path):
+    from rft.tables.grid_limit import grid_limit_file
+
+    paths = [_table(tmp_path, f"t{c}", cells_per_length=c, contact_model="field")
+             for c in (6, TABLE_CELLS)]
+    limit = tmp_path / "limit.h5"
+    grid_limit_file(paths, limit)
+    args = _resolved("--table", str(limit))
+    assert args.dx == pytest.approx(TABLE_LENGTH / TABLE_CELLS)

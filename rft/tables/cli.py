@@ -121,6 +121,30 @@ def _cmd_symmetrize(args) -> int:
     return 0
 
 
+def _cmd_grid_limit(args) -> int:
+    import numpy as np
+
+    from rft.tables.grid_limit import grid_limit_file
+
+    table = grid_limit_file(args.inputs, args.output, overwrite=args.overwrite)
+    chi2 = table.extra["grid_limit_chi2"]
+    summary = {"output": args.output, "inputs": args.inputs,
+               "cells_per_length": table.settings["grid_limit_cells_per_length"],
+               "chi2_median": float(np.nanmedian(chi2)) if np.isfinite(chi2).any() else None,
+               "chi2_dof": len(args.inputs) - 2}
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print(f"wrote {args.output}: {len(args.inputs)} tables at {summary['cells_per_length']} "
+          "cells per length extrapolated to zero grid spacing (alpha = alpha_0 + b h)")
+    if summary["chi2_median"] is None:
+        print("  two resolutions: no chi-square (give three or more to test the first-order model)")
+    else:
+        print(f"  median chi-square per entry {summary['chi2_median']:.3g} "
+              f"({summary['chi2_dof']} degrees of freedom; per entry in extra grid_limit_chi2)")
+    return 0
+
+
 def _cmd_list(args) -> int:
     from rft.tables.shipped import search_path, shipped_tables
 
@@ -172,6 +196,15 @@ def build_parser() -> argparse.ArgumentParser:
     sym.add_argument("--overwrite", action="store_true", help="replace OUT if it exists")
     sym.add_argument("--json", action="store_true", help="print JSON")
     sym.set_defaults(func=_cmd_symmetrize)
+
+    limit = sub.add_parser("grid-limit", help="extrapolate tables made at several resolutions "
+                           "to zero grid spacing (first order)", formatter_class=HELP_FORMAT)
+    limit.add_argument("inputs", nargs="+", metavar="IN", help="tables differing only in "
+                       "cells_per_length")
+    limit.add_argument("-o", "--output", required=True, metavar="OUT", help="new table file")
+    limit.add_argument("--overwrite", action="store_true", help="replace OUT if it exists")
+    limit.add_argument("--json", action="store_true", help="print JSON")
+    limit.set_defaults(func=_cmd_grid_limit)
 
     listing = sub.add_parser("list", help="shipped tables (names for TableBackend(name=...))",
                              formatter_class=HELP_FORMAT)

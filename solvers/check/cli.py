@@ -61,7 +61,8 @@ def table_resolution(args):
     The direct simulations then run on the table's grid (its plate length / cells per length),
     with the table's contact model and with plates as thick as the table's: the recorded
     thickness, or where it is None the solver's default for that contact model (zero-thickness
-    plates with the field contact, 2.5 cells with the node contact). Without a table: dx 0.005 m,
+    plates with the field contact, 2.5 cells with the node contact). A grid-limit table's dx is
+    that of its finest table. Without a table: dx 0.005 m,
     the field contact and zero-thickness plates.
     """
     settings, medium = {}, {}
@@ -71,8 +72,11 @@ def table_resolution(args):
         table = read_table(args.table)
         settings, medium = dict(table.settings), dict(table.medium)
     if args.dx is None:
-        if "length" in settings and "cells_per_length" in settings:
-            args.dx = float(settings["length"]) / float(settings["cells_per_length"])
+        # a grid-limit table (rft.tables.grid_limit) has no one resolution: use its finest
+        cells = settings.get("cells_per_length") or max(
+            settings.get("grid_limit_cells_per_length") or [0])
+        if "length" in settings and cells:
+            args.dx = float(settings["length"]) / float(cells)
         else:
             args.dx = 0.005
     if getattr(args, "contact_model", None) is None:
