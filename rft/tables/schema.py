@@ -499,7 +499,8 @@ def _summary(t: RFPTable) -> str:
     lines.append("  settings    " + (", ".join(f"{k}={v}" for k, v in t.settings.items())
                                      or "(none)"))
     for key in ("case_function", "rft_version", "git_commit", "created", "modified",
-                "symmetrized", "face_law"):  # face_law: a one-face table (rft.backends.table)
+                "symmetrized", "face_law", "grid_limit", "grid_limit_sources"):
+        # face_law: a one-face table (rft.backends.table); grid_limit: rft.tables.grid_limit
         if key in t.attrs:
             lines.append(f"  {key:11s} {t.attrs[key]}")
     if "symmetry_max_asymmetry" in t.attrs:  # rft.tables.symmetry.symmetrize

@@ -1,0 +1,95 @@
+"""The shipped grid-limit table (tables/glass_beads_lp_grid_limit.h5) against its sources.
+
+It is derived, not simulated: three committed tables of the same plates at 8, 12 and 16 cells per
+plate length, extrapolated to zero grid spacing (``rft tables grid-limit``) and symmetrised. The
+tests rebuild it from those files with the README's recipe, and check what the derivation
+promises: a first-order fit that the data do not reject, errors no smaller than the finest
+table's, and the symmetries.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rft
+from rft.tables.grid_limit import grid_limit
+from rft.tables.schema import DONE, read_table
+from rft.tables.symmetry import symmetrize
+
+ROOT = Path(__file__).resolve().parents[1]
+TABLE = ROOT / "tables" / "glass_beads_lp_grid_limit.h5"
+
+
+@pytest.fixture(scope="module")
+def table():
+    return read_table(TABLE)
+
+
+@pytest.fixture(scope="module")
+def sources(table):
+    paths = json.loads(table.attrs["grid_limit_sources"])
+    return [read_table(ROOT / p) for p in paths]
+
+
+def _at(t, beta, gamma):
+    i = int(np.argmin(abs(np.degrees(t.beta) - beta)))
+    j = int(np.argmin(abs(np.degrees(t.gamma) - gamma)))
+    return t.alpha[i, j], t.stderr[i, j]
+
+
+def test_found_by_name_complete_and_its_sources_are_in_the_project(table, sources):
+    backend = rft.get_backend("table", name="glass_beads_lp_grid_limit")
+    assert Path(backend.table.path).resolve() == TABLE.resolve()
+    assert np.all(table.status == DONE)
+    assert table.settings["grid_limit_cells_per_length"] == [8, 12, 16]
+    assert [s.settings["cells_per_length"] for s in sources] == [8, 12, 16]
+
+
+def test_the_readme_recipe_rebuilds_the_shipped_numbers(table, sources):
+    section = (ROOT / "tables" / "README.md").read_text()
+    section = re.search(r"^## glass_beads_lp_grid_limit\.h5.*?(?=^## |\Z)", section,
+                        flags=re.S | re.M).group(0)
+    assert "rft tables grid-limit" in section and "rft tables symmetrize" in section
+    for path in json.loads(table.attrs["grid_limit_sources"]):
+        assert path in section
+    rebuilt = symmetrize(grid_limit(sources))
+    scale = np.abs(table.alpha).max()
+    np.testing.assert_allclose(rebuilt.alpha, table.alpha, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(rebuilt.stderr, table.stderr, rtol=1e-9)
+
+
+def test_the_first_order_model_fits_and_the_errors_grow_by_extrapolating(table, sources):
+    chi2 = table.extra["grid_limit_chi2"]
+    # one degree of freedom: 5 % of entries above 3.84 if the model holds; allow scatter
+    assert np.mean(chi2 > 3.84) < 0.15
+    finest = sources[-1]
+    moved = table.stderr > 0  # alpha_x = 0 by symmetry has no error
+    # an intercept from h = L/8 .. L/16 costs about 2-4x the finest table's error
+    assert np.median(table.stderr[moved] / finest.stderr[moved]) > 1.5
+
+
+def test_edge_on_plate_ratio_and_mirror_symmetry(table):
+    """alpha_z(90, 90) / alpha_z(0, 90) (the plate moving along itself against pushed flat):
+    the issue asks for <= 0.25; mirror pairs at gamma = +-90 deg exact, alpha_x(0, +-90) = 0."""
+    edge, edge_err = _at(table, 90, 90)
+    flat, flat_err = _at(table, 0, 90)
+    assert edge[1] / flat[1] <= 0.25
+    for j in (0, table.gamma.size - 1):
+        np.testing.assert_array_equal(table.alpha[::-1, j, 1], table.alpha[:, j, 1])
+        np.testing.assert_array_equal(table.alpha[::-1, j, 0], -table.alpha[:, j, 0])
+    assert _at(table, 0, 90)[0][0] == 0.0 and _at(table, 0, -90)[0][0] == 0.0
+
+
+def test_a_symmetric_body_pushed_straight_down_gets_no_sideways_force():
+    import trimesh
+
+    plate = rft.Body(trimesh.creation.box(extents=(0.05, 0.05, 0.002)))
+    w = rft.wrench(plate, rft.get_backend("table", name="glass_beads_lp_grid_limit"),
+                   position=(0.0, 0.0, -0.05), velocity=(0.0, 0.0, -0.01))
+    assert w.force[2] > 0
+    assert abs(w.force[0]) < 1e-12 * w.force[2] and abs(w.force[1]) < 1e-12 * w.force[2]
