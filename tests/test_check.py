@@ -454,3 +454,26 @@ def test_perimeter_geostatic_traction_sums_to_the_buoyancy():
         # one face (rho_c g d L = 32 N/m here)
         np.testing.assert_allclose(total, sim.static_force()[0], rtol=2e-3,
                                    atol=1e-3 * GLASS_BEADS.rho_c * 9.81 * 0.05 * 0.04)
+
+
+def test_the_default_bed_gives_a_body_the_room_a_table_plate_gets():
+    """Without a margin the bed follows the table plate's rule (case.failure_room): the room to
+    the side walls grows with depth, as a passive wedge does, and equals what plate_bed_layout
+    leaves beside a vertical plate as tall as the body at the same depth."""
+    from solvers.plasticity import Circle
+    from solvers.plasticity.case import plate_bed_layout
+
+    medium, r, dx = GranularMedium(dx=0.005, travel=0.01), 0.02, 0.005
+    rooms = []
+    for depth in (0.1, 0.3):
+        motion = Motion((0.0, -depth), (0.0, -0.2))
+        bed, shift = medium._bed_and_origin([Circle(r)], motion)
+        rooms.append(shift[0] - r - 3 * dx)  # the body's centre sits side + r from the left
+        _, _, _, _, _, plate_side = plate_bed_layout((0.0, 1.0), (0.0, -1.0), 2 * r, depth,
+                                                     0.0, 0.01, dx)
+        assert rooms[-1] == pytest.approx(plate_side)
+        assert bed.height >= depth + r + 2 * (2 * r) + 0.5 * depth
+    assert rooms[1] > 2.5 * rooms[0]  # 1.6 (depth + r): 0.192 and 0.512 m
+    fixed = GranularMedium(dx=0.005, travel=0.01, margin=1.0)
+    _, shift = fixed._bed_and_origin([Circle(r)], Motion((0.0, -0.3), (0.0, -0.2)))
+    assert shift[0] - r - 3 * dx == pytest.approx(2 * r)

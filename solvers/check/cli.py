@@ -288,10 +288,11 @@ def _add_granular(parser):
                         "else field")
     g.add_argument("--travel", type=float, default=0.02, help="distance moved (m)")
     g.add_argument("--threads", type=int, default=None, help="numba threads per simulation")
-    g.add_argument("--margin", type=float, default=1.0,
-                   help="grains around the body, in body extents (bodies moving sideways or "
-                        "up need 1.6 or more: at 0.8 the floor adds lift, "
-                        "solvers/check/studies/README.md)")
+    g.add_argument("--margin", type=float, default=None,
+                   help="grains around the body, in body extents; default: the room the "
+                        "table's plates get, growing with depth "
+                        "(solvers.plasticity.case.failure_room; smaller beds change the "
+                        "force, solvers/check/studies/README.md)")
     g.add_argument("--extrapolate-speed", action="store_true",
                    help="forces extrapolated to zero speed from V and V/2 (for tables made so)")
     return g

@@ -58,11 +58,13 @@ class GranularMedium:
         Distance the body moves (m), at the motion's speed after the solver's velocity ramp.
     window_start : float
         Forces are averaged from this fraction of the travel (plus half the ramp) to the end.
-    margin : float
-        Grains around the body on every side, as a multiple of its extent (room for the
-        failure zones). Parts alone run in the whole body's bed. A body moving sideways or up
-        needs 1.6 or more: a circle moving sideways in a bed of margin 0.8 got four times the
-        lift it gets at 1.6 (solvers/check/studies/README.md, session 6).
+    margin : float or None
+        Grains around the body on every side, as a multiple of its extent. None (the default):
+        the room the table's plates get (:func:`solvers.plasticity.case.failure_room`, with the
+        body's extent as the plate length), which grows with depth; beds much smaller than that
+        change the force (a circle moving sideways at margin 0.8 got four times the lift it
+        gets at 1.6; solvers/check/studies/README.md, sessions 6 and 7). Parts alone run in
+        the whole body's bed.
     ppc : int
         Material points per cell per direction.
     table : str or path-like, optional
@@ -91,7 +93,7 @@ class GranularMedium:
     dx: float = 0.005
     travel: float = 0.02
     window_start: float = 0.4
-    margin: float = 1.5
+    margin: float | None = None
     ppc: int = 2
     table: object = None
     backend: object = None
@@ -118,19 +120,24 @@ class GranularMedium:
     def _bed_and_origin(self, shapes, motion):
         """Bed around the body and the check-world -> bed-frame shift (bed z = height + z)."""
         from solvers.plasticity import Bed
+        from solvers.plasticity.case import failure_room
 
         radius = max(float(np.max(np.abs(np.concatenate(
             [_primitive_points(p) for s in shapes for p in s.primitives()])))), self.dx)
         depth = -float(motion.position[1])
         move = motion.velocity / np.linalg.norm(motion.velocity) * self.travel
-        room = self.margin * 2 * radius + 3 * self.dx
         if depth <= 0.0:
             raise ValueError(f"body origin at depth {depth} m is not below the surface")
-        width = 2 * room + 2 * radius + abs(move[0])
-        height = depth + radius + room + max(0.0, -move[1])
+        if self.margin is None:
+            side, below = failure_room(2 * radius, depth, radius)
+        else:
+            side = below = self.margin * 2 * radius
+        side, below = side + 3 * self.dx, below + 3 * self.dx
+        width = 2 * side + 2 * radius + abs(move[0])
+        height = depth + radius + below + max(0.0, -move[1])
         cells = np.ceil(np.array([width, height]) / self.dx)
         width, height = cells * self.dx
-        x0 = room + radius + max(0.0, -move[0])
+        x0 = side + radius + max(0.0, -move[0])
         headroom = min(0.6, max(0.2, (2 * radius + self.travel) / height))
         bed = Bed(width=width, height=height, dx=self.dx, ppc=self.ppc, headroom=headroom)
         return bed, np.array([x0 - motion.position[0], height])

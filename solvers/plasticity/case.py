@@ -93,6 +93,17 @@ def plate_geometry(beta, gamma):
     return tangent, lead, direction, r_sign
 
 
+def failure_room(size, depth, half_height):
+    """Grains to leave beside and below a buried body for its failure zones (m): (side, below).
+
+    A passive wedge reaches the surface about 1.5 (depth + half height) ahead of a pushed wall,
+    and the zone under a body pushed down reaches about two body sizes below it. The table's
+    plates (``size`` their length) and the checker's bodies (``size`` their extent) share this
+    rule, so that both see the same walls, relative to their failure zones.
+    """
+    return max(2.0 * size, 1.6 * (depth + half_height)), 2.0 * size + 0.5 * depth
+
+
 def plate_bed_layout(tangent, direction, length, depth, thickness, D, dx):
     """The bed around a buried plate (shared with the 3D case, :mod:`.case3d`).
 
@@ -108,8 +119,7 @@ def plate_bed_layout(tangent, direction, length, depth, thickness, D, dx):
         raise InputError(f"plate at depth {depth} m reaches the surface (half height {hz:.3g} m)")
     if direction[1] > 0 and depth - D * direction[1] <= hz + 2 * dx:
         raise InputError(f"plate moving up by {D * direction[1]:.3g} m would leave the bed (depth {depth} m)")
-    margin = max(2.0 * length, 1.6 * (depth + hz))
-    below = 2.0 * length + 0.5 * depth
+    margin, below = failure_room(length, depth, hz)
     down = max(0.0, -D * direction[1])
     height = depth + hz + down + below
     xs_travel = D * direction[0]
