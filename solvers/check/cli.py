@@ -1,12 +1,15 @@
 """``rft check``: superposition and RFT checks of composite bodies, with reports.
 
-    rft check run [--medium granular,viscous] [--shapes v135,flat,circle,diamond]
+    rft check run [--medium granular,viscous,granular3d] [--shapes v135,flat,circle,diamond]
                   [--phi-step DEG] [--directions DEG,...] [--report DIR] [--json FILE]
                   granular: [--table FILE | --li2013-zeta Z] [--dx M] [--travel M]
                             [--length M] [--thickness M] [--depth M] [--radius M]
                             [--split] [--perimeter-bins N] [--threads N]
                   viscous:  [--n CELLS] [--eta PA_S] [--viscous-depth M | --unbounded]
                             [--alignment vertical|horizontal] [--patch-side M]
+                  granular3d: [--table FILE (3D)] [--plate-side M] [--centroid-depth M]
+                            [--cells-per-side N] [--ppc P] [--travel-sides T] [--speed V]
+                            [--alignments vertical,horizontal] [--margin X] [--threads N]
     rft check scaling [--sizes M,...] [--dx M] [--table FILE] [--report DIR]
 
 ``main(argv)`` is the entry point (``rft check`` delegates here).
@@ -104,6 +107,16 @@ def granular_medium(args):
                           extrapolate_speed=args.extrapolate_speed)
 
 
+def granular3d_medium(args):
+    """The 3D granular medium (:mod:`solvers.check.granular3d`): the 3D plasticity solver and
+    RFT from ``--table`` (a 3D table), else ``rft3d`` for the seed's V medium."""
+    from solvers.check.granular3d import plasticity_medium_3d
+
+    return plasticity_medium_3d(table=args.table, cells_per_side=args.cells_per_side,
+                                ppc=args.ppc, travel=args.travel_sides, margin=args.margin,
+                                threads=args.threads)
+
+
 def viscous_medium(args):
     """ViscousMedium from the command-line settings."""
     from solvers.check.media import ViscousMedium
@@ -119,6 +132,13 @@ def build_cases(shape, medium, args):
     phis = np.arange(0.0, 360.0, args.phi_step)
     if shape in ("v135", "flat"):
         angle = 135.0 if shape == "v135" else 180.0
+        if medium == "granular3d":
+            if angle == 180.0:  # phi + 180: the same plate, its halves swapped
+                phis = phis[phis < 180.0]
+            return [case for alignment in _names(args.alignments, ("vertical", "horizontal"))
+                    for case in cases.v_3d_sweep(angle, phis, alignment=alignment, n=args.n,
+                                                 side=args.plate_side,
+                                                 depth=args.centroid_depth, speed=args.speed)]
         if medium == "granular":
             return cases.plane_v_sweep(angle, phis, length=args.length,
                                        thickness=args.thickness, depth=args.depth)
@@ -144,12 +164,17 @@ def _print_result(result):
 def _cmd_run(args) -> int:
     from solvers.check.checker import check_sweep, summarise
 
-    media = {"granular": granular_medium, "viscous": viscous_medium}
-    if "granular" in args.medium:
+    media = {"granular": granular_medium, "viscous": viscous_medium,
+             "granular3d": granular3d_medium}
+    names = _names(args.medium, media)
+    if "granular" in names and "granular3d" in names and args.table:
+        raise SystemExit("rft check: --table is a plane-strain table for granular and a 3D one "
+                         "for granular3d; run the two media separately")
+    if "granular" in names:
         table_resolution(args)
     sections = {}
     for shape in _names(args.shapes, SHAPES):
-        for name in _names(args.medium, media):
+        for name in names:
             case_list = build_cases(shape, name, args)
             if not case_list:
                 continue
@@ -165,7 +190,7 @@ def _cmd_run(args) -> int:
     if args.report:
         from solvers.check.report import write_report
 
-        paths = write_report(sections, args.report, notes=_settings_note(args))
+        paths = write_report(sections, args.report, notes=_settings_note(args, names))
         print(f"wrote {paths['markdown']}, {paths['json']} and {len(paths['plots'])} plots")
     if args.json:
         with open(args.json, "w") as handle:
@@ -175,7 +200,7 @@ def _cmd_run(args) -> int:
 
 
 # Settings that do not change a case's numbers: which cases a sweep holds, and how it runs.
-_NOT_RESULT_KEYS = ("phi_step", "directions", "sizes")
+_NOT_RESULT_KEYS = ("phi_step", "directions", "sizes", "alignments")
 
 
 def _journal(args, medium):
@@ -185,11 +210,11 @@ def _journal(args, medium):
         return None
     from solvers.check.journal import Journal
 
-    keys = GRANULAR_KEYS if medium == "granular" else VISCOUS_KEYS
+    keys = {"granular": GRANULAR_KEYS, "granular3d": GRANULAR3D_KEYS}.get(medium, VISCOUS_KEYS)
     values = vars(args)
     settings = {"medium": medium,
                 **{k: values[k] for k in keys if k in values and k not in _NOT_RESULT_KEYS}}
-    if medium == "granular" and args.table:
+    if medium in ("granular", "granular3d") and args.table:
         from rft.tables.schema import read_table
 
         settings["table_modified"] = read_table(args.table).attrs.get("modified")
@@ -205,14 +230,16 @@ GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "contact_model", "travel", "margi
                  "directions", "sizes")
 VISCOUS_KEYS = ("n", "eta", "viscous_depth", "unbounded", "alignment", "patch_side",
                 "phi_step")
+GRANULAR3D_KEYS = ("table", "plate_side", "centroid_depth", "cells_per_side", "ppc",
+                   "travel_sides", "speed", "margin", "n", "phi_step", "alignments")
 
 
-def _settings_note(args) -> str:
-    """The settings of a run, per medium, for the report."""
+def _settings_note(args, media=("granular",)) -> str:
+    """The settings of a run, per medium (``media``: their names), for the report."""
     values = vars(args)
-    media = getattr(args, "medium", "granular")
     lines = []
-    for medium, keys in (("granular", GRANULAR_KEYS), ("viscous", VISCOUS_KEYS)):
+    for medium, keys in (("granular", GRANULAR_KEYS), ("viscous", VISCOUS_KEYS),
+                         ("granular3d", GRANULAR3D_KEYS)):
         if medium in media:
             shown = ", ".join(f"{k}={values[k]}" for k in keys if k in values)
             lines.append(f"{medium} settings: {shown}.")
@@ -220,6 +247,18 @@ def _settings_note(args) -> str:
         lines.append("Granular forces are per metre of thickness (plane strain), from MPM at "
                      "the table's grid spacing; the RFT prediction uses the table, at each "
                      "case's mean position over its averaging window.")
+    if "granular3d" in media:
+        scale = (_seed_v_side() / args.plate_side) ** 3
+        lines.append(
+            "granular3d: 3D MPM (solvers.plasticity.Simulation3D; zero-thickness plates, field "
+            f"contact, rough) at {args.cells_per_side:g} cells per plate side and "
+            f"{args.ppc}^3 points per cell, the seed's medium (rho_c 4 g/cm^3, mu 0.4); forces "
+            "in N on the simulated body. The force scales as rho_c g L^3 (solvers.check."
+            f"granular3d): times {scale:.4g} for the seed's 20 cm plates. RFT: "
+            + (f"the table {args.table}" if args.table else "rft3d (3D-RFT closed form, "
+               "Agarwal et al. 2023) for the same mu and rho_c")
+            + ", at each case's mean position over its averaging window. The flat pair runs "
+            "phi in [0, 180) only (phi + 180 is the same plate with its halves swapped).")
     return " ".join(lines)
 
 
@@ -300,7 +339,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", formatter_class=HELP_FORMAT,
                          help="superposition and RFT errors over sweeps of the seed's cases")
-    run.add_argument("--medium", default="granular,viscous", help="granular, viscous or both")
+    run.add_argument("--medium", default="granular,viscous",
+                     help="comma list of granular (plane strain), viscous, granular3d")
     run.add_argument("--shapes", default="v135,flat", help=f"comma list of {', '.join(SHAPES)}")
     run.add_argument("--phi-step", type=float, default=45.0, help="V orientation step (deg)")
     run.add_argument("--directions", default="-90,-45,0,45",
@@ -330,6 +370,19 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--viscous-depth", type=float, default=0.6, help="centroid depth (m)")
     v.add_argument("--unbounded", action="store_true", help="no free surface")
     v.add_argument("--alignment", default="vertical", choices=("vertical", "horizontal"))
+    g3 = run.add_argument_group(
+        "granular3d (3D plasticity MPM of the seed's 3D V; --table is then a 3D table, without "
+        "one rft3d; --n sets the RFT mesh, --margin and --threads as granular)")
+    g3.add_argument("--plate-side", type=float, default=_seed_v_side(),
+                    help="V plate side L (m); the force scales as L^3 at a fixed depth / L")
+    g3.add_argument("--centroid-depth", type=float, default=0.6, help="V centroid depth (m)")
+    g3.add_argument("--cells-per-side", type=float, default=4, help="grid cells per plate side")
+    g3.add_argument("--ppc", type=int, default=2, help="material points per cell per direction")
+    g3.add_argument("--travel-sides", type=float, default=0.4,
+                    help="distance moved, in plate sides")
+    g3.add_argument("--speed", type=float, default=0.2, help="speed (m/s)")
+    g3.add_argument("--alignments", default="vertical,horizontal",
+                    help="V alignments (the V's plane vertical x-z, or horizontal x-y)")
     v.add_argument("--patch-side", type=float, default=_seed_v_side(),
                    help="viscous-RFT patch side (m): by default the V's own plate side, the "
                         "size at which each plate alone is exact broadside; the garden-hoe "

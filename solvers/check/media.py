@@ -10,8 +10,9 @@ A medium is any object with
 * ``rft_prediction(parts, motion) -> RFTPrediction`` (or None when it has no RFT law).
 
 :class:`GranularMedium` (plane-strain MPM, :mod:`solvers.plasticity`) and
-:class:`ViscousMedium` (:mod:`solvers.stokes`) implement it; a 3D plasticity solver plugs in
-as one more class with the same three members, taking ``trimesh`` parts like the viscous one.
+:class:`ViscousMedium` (:mod:`solvers.stokes`) implement it, and :class:`GranularMedium3D`
+around a 3D direct solver (:mod:`solvers.check.granular3d`: the 3D plasticity solver), taking
+``trimesh`` parts like the viscous one.
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ import numpy as np
 
 from solvers.check.types import Motion, Part, RFTPrediction, SimulatedForces
 
-__all__ = ["Medium", "GranularMedium", "ViscousMedium", "GranularMedium3D"]
+__all__ = ["Medium", "GranularMedium", "ViscousMedium", "GranularMedium3D", "run_times",
+           "steady_part_forces"]
 
 # Settling time in P-wave transits of the bed height (Simulation.settle's default).
 SETTLE_TRANSITS = 20.0
@@ -175,8 +177,7 @@ class GranularMedium:
         sim = Simulation(bed, self.material, [body], threads=self.threads,
                          contact_model=self.contact_model)
         speed = float(np.linalg.norm(motion.velocity))
-        duration = self.travel / speed + 0.5 * body.ramp_time
-        window_t0 = self.window_start * self.travel / speed + 0.5 * body.ramp_time
+        duration, window_t0 = run_times(self.travel, speed, body.ramp_time, self.window_start)
         # the solver's default settling time (Simulation.settle), stated so the sensor knows it
         settle = SETTLE_TRANSITS * bed.height / sim.material.p_wave_speed
         sensor = None
@@ -186,15 +187,8 @@ class GranularMedium:
             sensor = PerimeterSensor(sim, shapes, self.perimeter_bins, window_t0, settle)
         sim.settle(duration=settle)
         sim.run(duration, record_every=self.record_every)
-        t, f, pos = sim.force_history()
-        window = (window_t0, t[-1])
-        forces, errors = [], []
-        for p in parts:
-            mean, se, _ = sim.steady_force(window, part=("body", p.name))
-            forces.append(mean)
-            errors.append(se)
-        sel = (t >= window[0]) & (t <= window[1])
-        mean_pos = pos[sel, 0].mean(axis=0) - shift
+        forces, errors, mean_pos, window = steady_part_forces(sim, [p.name for p in parts],
+                                                              window_t0, shift)
         m = sim.material
         meta = {"dx": self.dx, "dt": sim.dt, "travel": self.travel, "speed": speed,
                 "window_time_s": list(window), "bed": [bed.width, bed.height],
@@ -203,8 +197,8 @@ class GranularMedium:
                 "rest_force": sim.rest_force.tolist(), "contact_model": self.contact_model,
                 "bed_frame": (bed, shift)}
         perimeter = None if sensor is None else sensor.result(shift)
-        return SimulatedForces(part_forces=np.array(forces), stderr=np.array(errors),
-                               position=mean_pos, perimeter=perimeter, meta=meta)
+        return SimulatedForces(part_forces=forces, stderr=errors, position=mean_pos,
+                               perimeter=perimeter, meta=meta)
 
     def rft_prediction(self, parts, motion):
         """Plane-strain RFT from the table (None without one); forces in N/m."""
@@ -213,6 +207,42 @@ class GranularMedium:
         from solvers.check.strip import plane_strain_rft
 
         return plane_strain_rft([_named(p) for p in parts], motion, self.backend)
+
+
+def run_times(travel, speed, ramp_time, window_start):
+    """(duration, window start) of a run (s, from the start of the motion): ``travel`` (m) at
+    ``speed`` after a linear velocity ramp of ``ramp_time`` (which costs half of it), the window
+    from ``window_start`` of the travel to the end (as ``solvers.plasticity.rfp`` measures)."""
+    return (travel / speed + 0.5 * ramp_time,
+            window_start * travel / speed + 0.5 * ramp_time)
+
+
+def steady_part_forces(sim, part_names, window_t0, shift, intruder="body", n_batches=10):
+    """Steady forces of one intruder's parts, their errors and the intruder's mean position.
+
+    Parameters
+    ----------
+    sim : solvers.plasticity.Simulation or Simulation3D, after its run
+    part_names : list of str
+    window_t0 : float
+        Window start (s since the motion started); the window ends at the last record.
+    shift : (D,) float
+        Check world -> bed frame shift of the body origin (subtracted from the position).
+
+    Returns
+    -------
+    forces (P, D), stderr (P, D) (batch means, ``n_batches``), position (D,) (the mean over the
+    window, check-world frame), window (2,) (s).
+    """
+    t, _, pos = sim.force_history()
+    window = (window_t0, t[-1])
+    forces, errors = [], []
+    for name in part_names:
+        mean, se, _ = sim.steady_force(window, part=(intruder, name), n_batches=n_batches)
+        forces.append(mean)
+        errors.append(se)
+    sel = (t >= window[0]) & (t <= window[1])
+    return np.array(forces), np.array(errors), pos[sel, 0].mean(axis=0) - shift, window
 
 
 def _primitive_points(primitive):
@@ -312,16 +342,20 @@ class ViscousMedium:
 class GranularMedium3D:
     """3D granular medium around a direct solver given as a function, and 3D RFT.
 
-    For the seed's 3D V cases once a 3D plasticity solver lands: pass its driver as
-    ``solver``; the checker, cases (:func:`solvers.check.cases.v_3d`) and reports need nothing else.
+    For the seed's 3D V cases (:func:`solvers.check.cases.v_3d`); the 3D plasticity solver's
+    driver is :class:`solvers.check.granular3d.PlasticitySolver3D`
+    (:func:`solvers.check.granular3d.plasticity_medium_3d` builds the medium).
 
     Parameters
     ----------
     solver : callable
-        ``solver(meshes, motion) -> (part_forces (P, 3), stderr (P, 3), position (3,))``:
+        ``solver(meshes, motion) -> (part_forces (P, 3), stderr (P, 3), position (3,)[, meta])``:
         ``meshes`` the parts in the world frame (``trimesh.Trimesh``, open plates allowed),
         ``motion`` the :class:`solvers.check.Motion`; forces of the grains on each part (N) while
-        all move together, and the body-origin position they hold at.
+        all move together, and the body-origin position they hold at. A solver that returns a
+        ``meta`` dict with a ``"frame"`` entry (its bed, grid and travel) gets it back as
+        ``solver(meshes, motion, frame=...)`` for the parts alone, so that they run in the whole
+        body's bed.
     backend : rft.Backend, optional
         RFP law for the RFT prediction (a 3D table or fit).
     """
@@ -333,10 +367,14 @@ class GranularMedium3D:
 
     def simulate(self, parts, motion, reference=None):
         meshes = _world_meshes(parts, motion)
-        forces, stderr, position = self.solver(meshes, motion)
+        frame = None if reference is None else reference.meta.get("frame")
+        out = self.solver(meshes, motion) if frame is None else \
+            self.solver(meshes, motion, frame=frame)
+        forces, stderr, position = out[:3]
         return SimulatedForces(part_forces=np.asarray(forces, float),
                                stderr=np.asarray(stderr, float),
-                               position=np.asarray(position, float))
+                               position=np.asarray(position, float),
+                               meta=dict(out[3]) if len(out) > 3 else {})
 
     def rft_prediction(self, parts, motion):
         """3D RFT on the parts' two-sided surfaces, shadowed faces dropped."""

@@ -29,7 +29,9 @@ from solvers.check.types import _jsonable
 __all__ = ["write_report", "relative_paths", "repository_root", "SEED_ERRORS"]
 
 # The seed's mean errors (3D, superposition of the two plates against the whole), for the table.
-SEED_ERRORS = {"V 135 deg": {"granular": 0.073, "granular_leading": 0.039, "viscous": 0.36},
+# "granular_rft": the RFT error of the seed's granular 3D V.
+SEED_ERRORS = {"V 135 deg": {"granular": 0.073, "granular_leading": 0.039, "granular_rft": 0.07,
+                             "viscous": 0.36},
                "flat 180 deg": {"granular": 0.065, "viscous": 0.42}}
 
 
@@ -132,16 +134,17 @@ def _markdown(title, notes, sections, summaries, pictures, extra) -> str:
     lines = [f"# {title}", ""]
     if notes:
         lines += [notes.strip(), ""]
+    columns = _media_columns(summaries)
     lines += ["## Errors, mean over each sweep", "",
               "Superposition: |F - F_parts| / |F| (F_parts: each part alone, same pose and motion). "
               "RFT: |F - F_RFT| / |F|. \"leading\": cases where every part is on the leading "
               "surface (the seed's non-grey orientations).", "",
-              "| case | granular superposition (all / leading) | granular RFT (all / leading) "
-              "| viscous superposition (all / leading) | viscous RFT (all / leading) | seed |",
-              "|---|---|---|---|---|---|"]
+              "| case | " + "".join(f"{m} superposition (all / leading) | {m} RFT (all / leading) | "
+                                  for m in columns) + "seed |",
+              "|---|" + "---|---|" * len(columns) + "---|"]
     for group, media in summaries.items():
         cells = []
-        for medium in ("granular", "viscous"):
+        for medium in columns:
             s = media.get(medium)
             if s is None:
                 cells += ["", ""]
@@ -153,6 +156,7 @@ def _markdown(title, notes, sections, summaries, pictures, extra) -> str:
         seed_text = ", ".join(f"{k} {_pct(v)}" for k, v in seed.items())
         lines.append(f"| {group} | " + " | ".join(cells) + f" | {seed_text} |")
     lines.append("")
+    lines += _alignment_table(sections)
     for group, media in sections.items():
         for medium, results in media.items():
             lines += _case_table(group, medium, results)
@@ -163,6 +167,41 @@ def _markdown(title, notes, sections, summaries, pictures, extra) -> str:
         lines += [f"![{p.stem}]({p.name})" for p in pictures]
         lines.append("")
     return "\n".join(lines)
+
+
+def _media_columns(summaries):
+    """Media of the summary table: the plane-strain and 3D granular ones, viscous, then others;
+    granular and viscous always (the seed's two columns)."""
+    present = {m for media in summaries.values() for m in media}
+    order = ["granular", "granular3d", "viscous"]
+    return [m for m in order if m in present or m in ("granular", "viscous")] + \
+        sorted(present - set(order))
+
+
+def _by_alignment(results):
+    """{alignment: results} where the cases carry more than one V alignment, else {}."""
+    groups = {}
+    for r in results:
+        groups.setdefault(r.parameters.get("alignment"), []).append(r)
+    return groups if len(groups) > 1 else {}
+
+
+def _alignment_table(sections):
+    """Errors per V alignment, for sweeps that hold both (3D V cases)."""
+    rows = []
+    for group, media in sections.items():
+        for medium, results in media.items():
+            for alignment, some in _by_alignment(results).items():
+                s = summarise(some)
+                rows.append(f"| {group} | {medium} | {alignment} | "
+                            f"{_pct(s['superposition_error'])} / "
+                            f"{_pct(s['superposition_error_all_leading'])} (n={s['cases']}) | "
+                            f"{_pct(s['rft_error'])} / {_pct(s['rft_error_all_leading'])} |")
+    if not rows:
+        return []
+    return ["### By alignment", "",
+            "| case | medium | alignment | superposition (all / leading) | RFT (all / leading) |",
+            "|---|---|---|---|---|", *rows, ""]
 
 
 def _case_table(group, medium, results):
@@ -201,7 +240,12 @@ def _plots(sections, out, extra):
     for group, media in sections.items():
         for medium, results in media.items():
             if results and all("phi_deg" in r.parameters for r in results) and len(results) > 1:
-                pictures.append(_orientation_plot(group, medium, results, out))
+                split = _by_alignment(results)
+                if split:
+                    pictures += [_orientation_plot(f"{group} {alignment}", medium, some, out)
+                                 for alignment, some in split.items() if len(some) > 1]
+                else:
+                    pictures.append(_orientation_plot(group, medium, results, out))
             for r in results:
                 if r.motion.dimension == 2 and r.rft is not None and \
                         r.parameters.get("shape") in ("circle", "diamond"):
@@ -233,13 +277,13 @@ def _orientation_plot(group, medium, results, out):
         c = colours[name]
         ax.plot(phi, force[:, k], "-o", color=c, ms=4, label=f"F{name} direct")
         ax.plot(phi, parts[:, k], "--", color=c, label=f"F{name} parts superposed")
-        if np.isfinite(rft[:, k]).any() and medium == "granular":
+        if np.isfinite(rft[:, k]).any() and medium.startswith("granular"):
             ax.plot(phi, rft[:, k], ":", color=c, label=f"F{name} RFT")
     unit = "N/m" if force.shape[1] == 2 else "N"
     ax.set_xlabel("orientation phi (deg)")
     ax.set_ylabel(f"force ({unit})")
     ax.set_title(f"{group}, {medium}: direct (solid), parts superposed (dashed)"
-                 + (", RFT (dotted)" if medium == "granular" else ""), fontsize=10)
+                 + (", RFT (dotted)" if medium.startswith("granular") else ""), fontsize=10)
     ax.legend(fontsize=7, ncol=2)
     fig.tight_layout()
     path = out / f"forces_{_slug(group)}_{medium}.png"

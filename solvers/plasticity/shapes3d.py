@@ -214,3 +214,75 @@ def rotation_z(angle):
 def volumes_of(shape):
     """dict part -> volume of a Box, Mesh3D or Union3D (overlaps counted twice)."""
     return shape.volumes() if isinstance(shape, Union3D) else Union3D([shape]).volumes()
+
+
+def plate_from_mesh(mesh, part="plate", origin=(0.0, 0.0, 0.0), rtol=1e-6):
+    """The zero-thickness :class:`Box` a flat rectangular triangle mesh describes.
+
+    For open plate meshes (the checker's V wings, :func:`solvers.stokes.meshes.v_intruder`):
+    the box's normal (body z) is the mesh's area-weighted face normal, its body x the rectangle
+    edge closest to the world x axis (taken with a positive x component; ties go to y, then z),
+    so a plate turned by :func:`rotation_xz` comes back with that rotation.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh
+        Flat rectangle (any triangulation), vertices in the frame of ``origin`` (m).
+    part : str
+        Part name of the box.
+    origin : (3,) float
+        Body origin the box's centre is given from (m).
+    rtol : float
+        Tolerance, relative to the rectangle's size, of the flatness and rectangle tests.
+
+    Returns
+    -------
+    Box
+        ``size = (edge along body x, edge along body y, 0)``.
+
+    Raises
+    ------
+    InputError
+        If the mesh is empty, not flat, or not a filled rectangle.
+    """
+    v = np.asarray(mesh.vertices, float) - np.asarray(origin, float)
+    area = float(mesh.area)
+    if len(mesh.faces) == 0 or not area > 0:
+        raise InputError(f"part {part!r}: a plate mesh needs faces with area, got {len(mesh.faces)} faces")
+    normal = (mesh.face_normals * mesh.area_faces[:, None]).sum(axis=0)
+    if np.linalg.norm(normal) < (1.0 - rtol) * area:
+        raise InputError(f"part {part!r} is not a flat plate: its faces' normals do not agree")
+    normal /= np.linalg.norm(normal)
+    size = np.ptp(v, axis=0).max()
+    if np.abs((v - v.mean(axis=0)) @ normal).max() > rtol * size:
+        raise InputError(f"part {part!r} is not a flat plate: vertices lie off its plane")
+    u = _edge_closest_to_x(mesh, normal)
+    w = np.cross(normal, u)
+    along = v @ np.column_stack([u, w])
+    lo, hi = along.min(axis=0), along.max(axis=0)
+    sides = hi - lo
+    if abs(sides[0] * sides[1] - area) > 10 * rtol * area:
+        raise InputError(f"part {part!r} is not a filled rectangle: area {area:.6g} m^2, its "
+                         f"bounding rectangle {sides[0]:.6g} x {sides[1]:.6g} m")
+    centre = 0.5 * (lo[0] + hi[0]) * u + 0.5 * (lo[1] + hi[1]) * w \
+        + float(np.mean(v @ normal)) * normal
+    return Box((float(sides[0]), float(sides[1]), 0.0), part, tuple(centre),
+               np.column_stack([u, w, normal]))
+
+
+def _edge_closest_to_x(mesh, normal):
+    """Unit direction of the boundary edge of a flat mesh nearest to the world x axis, in the
+    plane of ``normal``, with a positive x component (ties: y, then z)."""
+    import trimesh
+
+    boundary = trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)
+    edges = mesh.vertices[mesh.edges_sorted[boundary, 1]] - mesh.vertices[mesh.edges_sorted[boundary, 0]]
+    edges = edges - (edges @ normal)[:, None] * normal
+    edges = edges[np.linalg.norm(edges, axis=1) > 0]
+    edges /= np.linalg.norm(edges, axis=1)[:, None]
+    # sign: each edge's first clearly non-zero component positive
+    first = np.argmax(np.abs(edges) > 1e-9, axis=1)
+    edges *= np.sign(edges[np.arange(len(edges)), first])[:, None]
+    key = np.round(np.abs(edges), 9)
+    best = np.lexsort((-key[:, 2], -key[:, 1], -key[:, 0]))[0]
+    return edges[best]
