@@ -14,7 +14,9 @@ with and without the cases where a part is not on the leading surface.
 >>> r.superposition_error, r.rft_error
 
 Media: :class:`GranularMedium` (plane-strain MPM, :mod:`solvers.plasticity`; RFT from an RFP
-table through the 3D engine on extruded strips, :mod:`solvers.check.strip`) and
+table through the 3D engine on extruded strips, :mod:`solvers.check.strip`),
+:class:`GranularMedium3D` (the 3D plasticity solver on trimesh parts,
+:mod:`solvers.check.granular3d`; 3D RFT from ``rft3d`` or a 3D table) and
 :class:`ViscousMedium` (:mod:`solvers.stokes`; viscous RFT, :mod:`solvers.check.viscous`). Any
 object with ``name``, ``dimension``, ``simulate`` and ``rft_prediction`` is a medium
 (:class:`solvers.check.media.Medium`). Command line: ``rft check ...`` (:mod:`solvers.check.cli`).
@@ -32,6 +34,8 @@ _LAZY = {
     "check_sweep": "solvers.check.checker", "summarise": "solvers.check.checker",
     "Medium": "solvers.check.media", "GranularMedium": "solvers.check.media",
     "ViscousMedium": "solvers.check.media", "GranularMedium3D": "solvers.check.media",
+    "PlasticitySolver3D": "solvers.check.granular3d",
+    "plasticity_medium_3d": "solvers.check.granular3d",
     "plane_strain_rft": "solvers.check.strip",
     "ViscousDragBackend": "solvers.check.viscous",
     "patch_drag_coefficients": "solvers.check.viscous",

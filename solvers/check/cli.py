@@ -109,10 +109,11 @@ def granular_medium(args):
 
 def granular3d_medium(args):
     """The 3D granular medium (:mod:`solvers.check.granular3d`): the 3D plasticity solver and
-    RFT from ``--table`` (a 3D table), else ``rft3d`` for the seed's V medium."""
+    RFT from ``--table`` (a 3D table) or ``--li2013-zeta``, else ``rft3d`` for the seed's V
+    medium."""
     from solvers.check.granular3d import plasticity_medium_3d
 
-    return plasticity_medium_3d(table=args.table, cells_per_side=args.cells_per_side,
+    return plasticity_medium_3d(backend=_granular_backend(args), cells_per_side=args.cells_per_side,
                                 ppc=args.ppc, travel=args.travel_sides, margin=args.margin,
                                 threads=args.threads)
 
@@ -230,7 +231,7 @@ GRANULAR_KEYS = ("table", "li2013_zeta", "dx", "contact_model", "travel", "margi
                  "directions", "sizes")
 VISCOUS_KEYS = ("n", "eta", "viscous_depth", "unbounded", "alignment", "patch_side",
                 "phi_step")
-GRANULAR3D_KEYS = ("table", "plate_side", "centroid_depth", "cells_per_side", "ppc",
+GRANULAR3D_KEYS = ("table", "li2013_zeta", "plate_side", "centroid_depth", "cells_per_side", "ppc",
                    "travel_sides", "speed", "margin", "n", "phi_step", "alignments")
 
 
@@ -311,7 +312,8 @@ def _seed_v_side() -> float:
 
 def _add_granular(parser):
     g = parser.add_argument_group("granular (plane-strain MPM)")
-    g.add_argument("--table", help="RFP table (HDF5) for the RFT prediction")
+    g.add_argument("--table", help="RFP table (HDF5) for the RFT prediction (granular3d: a 3D "
+                                   "table; without one, rft3d)")
     g.add_argument("--li2013-zeta", type=float, default=None,
                    help="use the li2013 fit with this scale (N/m^3) instead of a table")
     g.add_argument("--dx", type=float, default=None,

@@ -30,6 +30,7 @@ errors. Reduced runs use that (``rft check run --plate-side``).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -195,11 +196,13 @@ class PlasticitySolver3D:
         body = Intruder3D(Union3D(shapes), position=tuple(motion.position + shift),
                           velocity=tuple(motion.velocity), contact=self.contact, mu_w=self.mu_w,
                           name="body")
+        started = time.perf_counter()
         sim = Simulation3D(bed, self.material, [body], threads=self.threads)
         sim.settle()
         duration, window_t0 = run_times(frame["travel"], speed, body.ramp_time,
                                         self.window_start)
         sim.run(duration, record_every=self.record_every)
+        wall = time.perf_counter() - started
         forces, errors, position, window = steady_part_forces(sim, names, window_t0, shift,
                                                               n_batches=self.n_batches)
         m = sim.material
@@ -209,7 +212,7 @@ class PlasticitySolver3D:
                 "n_points": len(sim.x), "steps": sim.step_count, "threads": sim.threads,
                 "held_points": sim.held_points, "contact": self.contact,
                 "material": {"mu_c": m.mu_c, "rho_c": m.rho_c, "E": m.E, "nu": m.nu},
-                "frame": frame, "solver": "solvers.plasticity.Simulation3D"}
+                "wall_s": wall, "frame": frame, "solver": "solvers.plasticity.Simulation3D"}
         return forces, errors, position, meta
 
 

@@ -170,12 +170,11 @@ def _markdown(title, notes, sections, summaries, pictures, extra) -> str:
 
 
 def _media_columns(summaries):
-    """Media of the summary table: the plane-strain and 3D granular ones, viscous, then others;
-    granular and viscous always (the seed's two columns)."""
+    """Media of the summary table, those present: plane-strain granular, 3D granular, viscous,
+    then any others."""
     present = {m for media in summaries.values() for m in media}
     order = ["granular", "granular3d", "viscous"]
-    return [m for m in order if m in present or m in ("granular", "viscous")] + \
-        sorted(present - set(order))
+    return [m for m in order if m in present] + sorted(present - set(order))
 
 
 def _by_alignment(results):
