@@ -161,3 +161,29 @@ def test_cli_granular3d_runs_and_resumes_from_its_journal(tmp_path, capsys, monk
     assert again.splitlines()[0] == first.splitlines()[0]
     with pytest.raises(SystemExit, match="run the two media separately"):
         main(["run", "--medium", "granular,granular3d", "--table", "x.h5"])
+
+
+def test_a_3d_table_serves_the_rft_prediction(tmp_path):
+    """``--table`` with a 3D table (psi axis): a table of the rft3d plate law at 10 deg steps
+    predicts the V's force as rft3d does, within its interpolation error (measured: 0.95, 3.8
+    and 1.5 % of |F| for these three; 0.8-3.8 % over phi = 0, 30, 45, 135 in both alignments),
+    and the CLI's medium takes it."""
+    from _table_helpers import MEDIUM, rft3d_table
+
+    from solvers.check.cli import build_parser, granular3d_medium
+    from solvers.check.granular3d import plasticity_medium_3d
+    from solvers.plasticity import Material
+
+    path = tmp_path / "rft3d_10deg.h5"
+    rft3d_table(path, step=10.0, psi_step=10.0)
+    material = Material(mu_c=MEDIUM["mu_c"], rho_c=MEDIUM["rho_c"])
+    by_table = plasticity_medium_3d(table=path, material=material)
+    by_rft3d = plasticity_medium_3d(material=material)
+    for alignment, phi in (("vertical", 0.0), ("vertical", 30.0), ("horizontal", 30.0)):
+        case = cases.v_3d(135.0, phi, alignment=alignment, n=3, side=0.04, depth=0.12)
+        table = by_table.rft_prediction(case.parts, case.motion)
+        exact = by_rft3d.rft_prediction(case.parts, case.motion)
+        assert table.meta["backend"]["name"] == "table" and exact.meta["backend"]["name"] == "rft3d"
+        assert np.linalg.norm(table.force - exact.force) < 0.05 * np.linalg.norm(exact.force)
+    args = build_parser().parse_args(["run", "--medium", "granular3d", "--table", str(path)])
+    assert type(granular3d_medium(args).backend).__name__ == "TableBackend"
