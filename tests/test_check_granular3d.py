@@ -187,3 +187,21 @@ def test_a_3d_table_serves_the_rft_prediction(tmp_path):
         assert np.linalg.norm(table.force - exact.force) < 0.05 * np.linalg.norm(exact.force)
     args = build_parser().parse_args(["run", "--medium", "granular3d", "--table", str(path)])
     assert type(granular3d_medium(args).backend).__name__ == "TableBackend"
+
+
+def test_parts_alone_get_the_whole_body_s_frame():
+    """GranularMedium3D hands the whole body's frame (bed, shift, travel) back to the solver for
+    each part alone; a solver without one (three return values) is called as before."""
+    from solvers.check import check_case
+    from solvers.check.media import GranularMedium3D
+
+    calls = []
+
+    def stand_in(meshes, motion, frame=None):
+        calls.append((len(meshes), frame))
+        forces = np.ones((len(meshes), 3))
+        return forces, 0 * forces, motion.position, {"frame": frame or {"bed": "whole's"}}
+
+    check_case(cases.v_3d(135.0, 0.0, n=1, depth=0.5), GranularMedium3D(solver=stand_in),
+               rft=False)
+    assert calls == [(2, None), (1, {"bed": "whole's"}), (1, {"bed": "whole's"})]

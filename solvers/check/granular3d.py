@@ -99,7 +99,7 @@ class PlasticitySolver3D:
     ppc : int
         Material points per cell per direction.
     travel : float
-        Distance the body moves after the velocity ramp, in smallest-part sides.
+        Distance the body moves (its velocity ramp included), in smallest-part sides.
     window_start : float
         Forces are averaged from this fraction of the travel to the end.
     margin : float
