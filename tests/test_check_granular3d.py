@@ -16,6 +16,9 @@ from solvers.plasticity import GLASS_BEADS, InputError, rotation_xz, rotation_z 
 from solvers.plasticity.shapes3d import plate_from_mesh  # noqa: E402
 from solvers.stokes.meshes import rectangle, square_plate  # noqa: E402
 
+# CI grids are 2-4 cells a side, under rfp's minimum: the driver says so, as it should
+pytestmark = pytest.mark.filterwarnings("ignore:.*cells per plate side:UserWarning")
+
 
 def _placed(mesh, rotation, centre):
     out = mesh.copy()
@@ -205,3 +208,20 @@ def test_parts_alone_get_the_whole_body_s_frame():
     check_case(cases.v_3d(135.0, 0.0, n=1, depth=0.5), GranularMedium3D(solver=stand_in),
                rft=False)
     assert calls == [(2, None), (1, {"bed": "whole's"}), (1, {"bed": "whole's"})]
+
+
+def test_out_of_regime_runs_are_flagged():
+    """A 20 cm V at the viscous cases' 1 m/s (V/sqrt(gL) = 0.71) and a grid of 3 cells a side
+    get RegimeWarnings; the 4 cm plates at 0.2 m/s and 4 cells a side none."""
+    from solvers.plasticity import RegimeWarning
+    from solvers.check.granular3d import _warn_out_of_regime
+
+    with pytest.warns(RegimeWarning, match="V/sqrt"):
+        _warn_out_of_regime(1.0, 0.2, 4)
+    with pytest.warns(RegimeWarning, match="3 cells per plate side"):
+        _warn_out_of_regime(0.2, 0.04, 3)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _warn_out_of_regime(0.2, 0.04, 4)  # the reduced sweep's plates at 4 cells: in regime

@@ -191,7 +191,9 @@ class PlasticitySolver3D:
             raise InputError("the body must move (zero velocity)")
         names = [f"part{k}" for k in range(len(meshes))]
         shapes = shapes_from_meshes(meshes, motion.position, names)
-        frame = self.frame(shapes, motion) if frame is None else frame
+        if frame is None:
+            _warn_out_of_regime(speed, min(_side(s) for s in shapes), self.cells_per_side)
+            frame = self.frame(shapes, motion)
         bed, shift = frame["bed"], np.asarray(frame["shift"], float)
         body = Intruder3D(Union3D(shapes), position=tuple(motion.position + shift),
                           velocity=tuple(motion.velocity), contact=self.contact, mu_w=self.mu_w,
@@ -214,6 +216,25 @@ class PlasticitySolver3D:
                 "material": {"mu_c": m.mu_c, "rho_c": m.rho_c, "E": m.E, "nu": m.nu},
                 "wall_s": wall, "frame": frame, "solver": "solvers.plasticity.Simulation3D"}
         return forces, errors, position, meta
+
+
+def _warn_out_of_regime(speed, side, cells_per_side):
+    """RegimeWarning where the 2D tables' checks (:mod:`solvers.plasticity.regime`) would
+    object: a rate number V / sqrt(g L) above their warning level, or fewer cells per plate side
+    than ``rfp`` accepts (its discretisation error passes 50 % there)."""
+    import warnings
+
+    from solvers.plasticity.errors import RegimeWarning
+    from solvers.plasticity.regime import MIN_CELLS_PER_LENGTH, RATE_CHECKED, RATE_WARN
+
+    rate = speed / np.sqrt(9.81 * side)
+    if rate > RATE_WARN:
+        warnings.warn(f"V/sqrt(gL) = {rate:.3g} (V {speed:g} m/s, plate side {side:g} m) is above "
+                      f"the {RATE_CHECKED} up to which the solver was checked rate-independent: "
+                      "the forces may include inertia", RegimeWarning, stacklevel=3)
+    if cells_per_side < MIN_CELLS_PER_LENGTH:
+        warnings.warn(f"{cells_per_side:g} cells per plate side is under the {MIN_CELLS_PER_LENGTH} "
+                      "that rfp requires: a reduced-resolution run", RegimeWarning, stacklevel=3)
 
 
 def plasticity_medium_3d(solver=None, *, table=None, backend=None, name="granular3d",
