@@ -256,8 +256,9 @@ def _settings_note(args, media=("granular",)) -> str:
             f"{args.ppc}^3 points per cell, the seed's medium (rho_c 4 g/cm^3, mu 0.4); forces "
             "in N on the simulated body. The force scales as rho_c g L^3 (solvers.check."
             f"granular3d): times {scale:.4g} for the seed's 20 cm plates. RFT: "
-            + (f"the table {args.table}" if args.table else "rft3d (3D-RFT closed form, "
-               "Agarwal et al. 2023) for the same mu and rho_c")
+            + (f"the table {args.table}" if args.table else
+               f"li2013 with zeta = {args.li2013_zeta:g} N/m^3" if args.li2013_zeta else
+               "rft3d (3D-RFT closed form, Agarwal et al. 2023) for the same mu and rho_c")
             + ", at each case's mean position over its averaging window. The flat pair runs "
             "phi in [0, 180) only (phi + 180 is the same plate with its halves swapped).")
     return " ".join(lines)
