@@ -189,7 +189,9 @@ def test_a_3d_table_serves_the_rft_prediction(tmp_path):
         assert table.meta["backend"]["name"] == "table" and exact.meta["backend"]["name"] == "rft3d"
         assert np.linalg.norm(table.force - exact.force) < 0.05 * np.linalg.norm(exact.force)
     args = build_parser().parse_args(["run", "--medium", "granular3d", "--table", str(path)])
-    assert type(granular3d_medium(args).backend).__name__ == "TableBackend"
+    medium = granular3d_medium(args)
+    assert type(medium.backend).__name__ == "TableBackend"
+    assert medium.solver.material == material  # the runs take the table's medium
 
 
 def test_parts_alone_get_the_whole_body_s_frame():

@@ -107,15 +107,29 @@ def granular_medium(args):
                           extrapolate_speed=args.extrapolate_speed)
 
 
+def granular3d_material(args):
+    """The 3D runs' material: the table's medium (its mu_c and rho_c) with ``--table``, else
+    the seed's 3D V medium (:data:`solvers.check.granular3d.SEED_V_MATERIAL`)."""
+    from solvers.check.granular3d import SEED_V_MATERIAL
+
+    if not args.table:
+        return SEED_V_MATERIAL
+    from rft.tables.schema import read_table
+    from solvers.plasticity import Material
+
+    medium = read_table(args.table).medium
+    return Material(mu_c=float(medium["mu_c"]), rho_c=float(medium["rho_c"]))
+
+
 def granular3d_medium(args):
     """The 3D granular medium (:mod:`solvers.check.granular3d`): the 3D plasticity solver and
-    RFT from ``--table`` (a 3D table) or ``--li2013-zeta``, else ``rft3d`` for the seed's V
-    medium."""
+    RFT from ``--table`` (a 3D table; the runs then take its medium) or ``--li2013-zeta``, else
+    ``rft3d`` for the seed's V medium."""
     from solvers.check.granular3d import plasticity_medium_3d
 
-    return plasticity_medium_3d(backend=_granular_backend(args), cells_per_side=args.cells_per_side,
-                                ppc=args.ppc, travel=args.travel_sides, margin=args.margin,
-                                threads=args.threads)
+    return plasticity_medium_3d(backend=_granular_backend(args), material=granular3d_material(args),
+                                cells_per_side=args.cells_per_side, ppc=args.ppc,
+                                travel=args.travel_sides, margin=args.margin, threads=args.threads)
 
 
 def viscous_medium(args):
@@ -250,10 +264,12 @@ def _settings_note(args, media=("granular",)) -> str:
                      "case's mean position over its averaging window.")
     if "granular3d" in media:
         scale = (_seed_v_side() / args.plate_side) ** 3
+        material = granular3d_material(args)
         lines.append(
             "granular3d: 3D MPM (solvers.plasticity.Simulation3D; zero-thickness plates, field "
             f"contact, rough) at {args.cells_per_side:g} cells per plate side and "
-            f"{args.ppc}^3 points per cell, the seed's medium (rho_c 4 g/cm^3, mu 0.4); forces "
+            f"{args.ppc}^3 points per cell, rho_c {material.rho_c:g} kg/m^3, mu_c "
+            f"{material.mu_c:g} ({'the table' if args.table else 'the seed'}'s medium); forces "
             "in N on the simulated body. The force scales as rho_c g L^3 (solvers.check."
             f"granular3d): times {scale:.4g} for the seed's 20 cm plates. RFT: "
             + (f"the table {args.table}" if args.table else
