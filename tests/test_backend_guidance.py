@@ -31,14 +31,17 @@ def test_rft_backends_prints_the_guidance(capsys):
     assert out.count("What: ") == len(SOURCES) and "PNAS 120:e2214017120" in out
 
 
-def test_table_against_rft3d_ratios_quoted_are_measured():
-    """The table's guidance quotes 0.49, 0.70 and 1.8 for a thin 5 cm plate 5 cm deep."""
-    table = rft.get_backend("table", name="glass_beads_lp")
+@pytest.mark.parametrize("name, quoted", [("glass_beads_lp", ("0.49", "0.70", "1.8")),
+                                          ("glass_beads_lp_grid_limit", ("0.45", "0.64", "1.3"))])
+def test_table_against_rft3d_ratios_quoted_are_measured(name, quoted):
+    """The table's guidance quotes, for each shipped table, its force on a thin 5 cm square
+    plate 5 cm deep over rft3d's: pushed down flat, pushed sideways standing, dragged flat."""
+    table = rft.get_backend("table", name=name)
     rft3d = rft.get_backend("rft3d", mu=0.38, rho_c=1638.0)
     body = rft.Body(plate(0.05, 0.05, 0.001))
-    cases = {"0.49": (None, (0, 0, -0.01), 2), "0.70": (rotation_about_y(np.pi / 2), (0.01, 0, 0), 0),
-             "1.8": (None, (0.01, 0, 0), 0)}
-    for quoted, (rotation, velocity, axis) in cases.items():
+    motions = [(None, (0, 0, -0.01), 2), (rotation_about_y(np.pi / 2), (0.01, 0, 0), 0),
+               (None, (0.01, 0, 0), 0)]
+    for quoted, (rotation, velocity, axis) in zip(quoted, motions):
         forces = [rft.wrench(body, law, position=(0, 0, -0.05), rotation=rotation,
                              velocity=velocity).force[axis] for law in (table, rft3d)]
         half_unit = 0.5 * 10.0 ** -len(quoted.split(".")[1])  # the quoted digits, rounded

@@ -3,7 +3,8 @@
 ``rfp`` sizes its bed with :func:`~solvers.plasticity.case.plate_bed_layout` (side margins of
 max(2 L, 1.6 (depth + half height)), 2 L + depth / 2 below the plate). This study scales those
 margins (the room to the side walls and to the floor; the depth is kept) and reruns a case, to
-see whether the smooth walls and floor change alpha. One JSON line per run.
+see whether the smooth walls and floor change alpha. One JSON line per run; a rerun of the same
+command skips the runs already in ``--out``.
 
 Run (from the repository root)::
 
@@ -48,9 +49,16 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, required=True)
     a = ap.parse_args(argv)
     a.out.parent.mkdir(parents=True, exist_ok=True)
+    done = set()
+    if a.out.exists():  # resume: runs already in the file are not repeated
+        for line in a.out.read_text().splitlines():
+            row = json.loads(line)
+            done.add((row["beta"], row["gamma"], row["scale"], row["cells"]))
     for item in a.cases.split(","):
         beta, gamma = (float(x) for x in item.split(":"))
         for scale in (float(s) for s in a.scales.split(",")):
+            if (beta, gamma, scale, a.cells) in done:
+                continue
             with mock.patch.object(case, "plate_bed_layout", scaled_layout(scale)):
                 r = case.rfp(np.radians(beta), np.radians(gamma), length=LENGTH, depth=DEPTH,
                              cells_per_length=a.cells, preset="quick", threads=1)
