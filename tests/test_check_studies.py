@@ -62,3 +62,31 @@ def test_a_journal_reads_like_the_results_it_would_make(tmp_path):
         for medium, rows in by_medium.items():
             got = sorted(loaded[group][medium], key=lambda r: r["name"])
             assert got == sorted(rows, key=lambda r: r["name"])
+
+
+def test_bed_effect_is_added_case_by_case_and_refused_when_a_run_is_missing(tmp_path):
+    """studies.bed_size --apply: the table plus alpha(2x room) - alpha(1x room) of each case
+    (beta = -90 deg takes the +90 deg plate's runs: the same plate), then symmetrised."""
+    from _table_helpers import MEDIUM, li_values
+    from solvers.plasticity.studies.bed_size import apply_bed_effect
+
+    beta, gamma = angle_grid(30.0, 30.0)
+    values = li_values(beta, gamma)
+    table = tmp_path / "t.h5"
+    write_table(table, beta, gamma, values, medium=MEDIUM, settings={"source": "tests"})
+    rows = []
+    for b in np.degrees(beta)[1:]:
+        for g in np.degrees(gamma):
+            lift = 1000.0 * np.cos(np.radians(b))  # mirror-symmetric in alpha_z: kept exactly
+            rows += [dict(beta=float(round(b)), gamma=float(round(g)), scale=1.0,
+                          alpha=[0.0, 5.0], stderr=[1.0, 1.0]),
+                     dict(beta=float(round(b)), gamma=float(round(g)), scale=2.0,
+                          alpha=[0.0, 5.0 + lift], stderr=[1.0, 1.0])]
+    out = tmp_path / "out.h5"
+    apply_bed_effect(rows, table, out)
+    got = read_table(out)
+    expected = values.copy()
+    expected[..., 1] += 1000.0 * np.cos(beta)[:, None]
+    np.testing.assert_allclose(got.alpha, expected, atol=1e-9 * np.abs(values).max())
+    with pytest.raises(SystemExit, match="no runs"):
+        apply_bed_effect(rows[2:], table, tmp_path / "again.h5")

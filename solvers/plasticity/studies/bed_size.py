@@ -10,6 +10,11 @@ Run (from the repository root)::
 
     NUMBA_NUM_THREADS=1 python -m solvers.plasticity.studies.bed_size --cells 8 \\
         --cases 90:0,0:0 --scales 1,2 --out solvers/plasticity/studies/results/bed_size_8cells.jsonl
+
+``--apply TABLE OUT`` (with ``--out`` the runs of scales 1 and 2 over TABLE's grid) writes OUT:
+TABLE plus the bed effect measured here, alpha(2) - alpha(1) per case, a diagnostic of what a
+table made in a bed twice as roomy would give (the effect is measured at ``--cells`` and the
+``quick`` preset, not at the table's own settings), symmetrised.
 """
 
 from __future__ import annotations
@@ -41,13 +46,50 @@ def scaled_layout(scale):
     return layout
 
 
+def apply_bed_effect(rows, table_path, out):
+    """``table_path`` plus the bed effect alpha(x2) - alpha(x1) of ``rows``, symmetrised, to
+    ``out``; the effect's errors are added in quadrature. Every case of the table's grid with
+    beta > -90 deg must have both runs (beta = -90 is the plate of +90)."""
+    from dataclasses import replace
+
+    from rft.tables.schema import read_table, save_table
+    from rft.tables.symmetry import symmetrize
+
+    runs = {(r["beta"], r["gamma"], r["scale"]): r for r in rows}
+    table = read_table(table_path)
+    if "symmetrized" in table.attrs:  # correct the values before their symmetric average
+        table = replace(table, alpha=table.extra["raw_alpha"], stderr=table.extra["raw_stderr"],
+                        attrs={k: v for k, v in table.attrs.items() if "symmetr" not in k},
+                        extra={k: v for k, v in table.extra.items() if not k.startswith("raw_")})
+    alpha, stderr = table.alpha.copy(), table.stderr.copy()
+    for i, b in enumerate(np.round(np.degrees(table.beta))):
+        for j, g in enumerate(np.round(np.degrees(table.gamma))):
+            key = (90.0 if b == -90 else float(b), float(g))
+            if (*key, 1.0) not in runs or (*key, 2.0) not in runs:
+                raise SystemExit(f"no runs at scales 1 and 2 for (beta, gamma) = {key} deg")
+            one, two = runs[(*key, 1.0)], runs[(*key, 2.0)]
+            alpha[i, j] += np.subtract(two["alpha"], one["alpha"])
+            stderr[i, j] = np.sqrt(stderr[i, j] ** 2 + np.square(two["stderr"])
+                                   + np.square(one["stderr"]))
+    attrs = dict(table.attrs, bed_effect=(f"alpha(2x room) - alpha(1x room) of {len(rows)} "
+                                          "runs (solvers.plasticity.studies.bed_size) added"))
+    save_table(symmetrize(replace(table, alpha=alpha, stderr=stderr, attrs=attrs)), out,
+               overwrite=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--cells", type=int, default=8)
     ap.add_argument("--cases", default="90:0,0:0", help="beta:gamma (deg), ...")
     ap.add_argument("--scales", default="1,2", help="room multipliers, comma-separated")
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--apply", nargs=2, metavar=("TABLE", "OUT"),
+                    help="write TABLE plus the bed effect of the runs in --out (no runs made)")
     a = ap.parse_args(argv)
+    if a.apply:
+        rows = [json.loads(line) for line in a.out.read_text().splitlines() if line.strip()]
+        apply_bed_effect(rows, *a.apply)
+        return
     a.out.parent.mkdir(parents=True, exist_ok=True)
     done = set()
     if a.out.exists():  # resume: runs already in the file are not repeated
