@@ -144,3 +144,27 @@ def test_alpha_independent_of_bed_preparation(gamma, push_down, drag_base):
     ramp = rfp(0.0, gamma, GLASS_BEADS, speed=0.2, start="ramp", **SMALL)
     assert ramp.metadata["start"] == "ramp"
     assert _agree_both(ramp, base), (ramp.alpha_x, ramp.alpha_z, base.alpha_x, base.alpha_z)
+
+
+def test_bed_room_deepens_the_bed_and_is_recorded_only_when_set():
+    """rfp(bed_room=k) leaves k times the rule's room beside and under the plate (the plate
+    pushed down needs about 2x); the sweep records the setting only when given, so that the
+    tables made before it existed still resume (their settings hold no such key)."""
+    from solvers.plasticity.case import failure_room, plate_bed_layout
+    from solvers.plasticity.errors import InputError
+    from solvers.sweep import resolve_settings
+    from solvers.sweep.cases import plasticity_case
+
+    L, d, dx = 0.04, 0.08, 0.005
+    args = ((1.0, 0.0), (0.0, -1.0), L, d, 0.0, 0.01, dx)
+    rule, twice = plate_bed_layout(*args), plate_bed_layout(*args, bed_room=2.0)
+    side, below = failure_room(L, d, 0.0)
+    assert twice[1] - rule[1] == pytest.approx(below, abs=dx)      # height
+    assert twice[0] - rule[0] == pytest.approx(2 * side, abs=dx)   # width: both sides
+    assert twice[5] == pytest.approx(2 * rule[5])                  # room beside the plate
+    assert twice[3] - rule[3] == pytest.approx(twice[1] - rule[1])
+    assert "bed_room" not in resolve_settings(plasticity_case, {})
+    assert resolve_settings(plasticity_case, {"bed_room": 2.0})["bed_room"] == 2.0
+    with pytest.raises(InputError, match="bed_room must be > 0"):
+        rfp(0.0, np.pi / 2, length=L, depth=d, cells_per_length=4, preset="quick",
+            bed_room=0.0)

@@ -93,18 +93,21 @@ def plate_geometry(beta, gamma):
     return tangent, lead, direction, r_sign
 
 
-def failure_room(size, depth, half_height):
+def failure_room(size, depth, half_height, bed_room=None):
     """Grains to leave beside and below a buried body for its failure zones (m): (side, below).
 
     A passive wedge reaches the surface about 1.5 (depth + half height) ahead of a pushed wall,
     and the zone under a body pushed down reaches about two body sizes below it. The table's
     plates (``size`` their length) and the checker's bodies (``size`` their extent) share this
-    rule, so that both see the same walls, relative to their failure zones.
+    rule, so that both see the same walls, relative to their failure zones. ``bed_room``
+    multiplies both (None: 1): a plate pushed down needs about twice the rule's room
+    (alpha_z(0, 90) +11 % at 2x, then converged; NOTES.md, session 7), a body does not.
     """
-    return max(2.0 * size, 1.6 * (depth + half_height)), 2.0 * size + 0.5 * depth
+    scale = 1.0 if bed_room is None else float(bed_room)
+    return scale * max(2.0 * size, 1.6 * (depth + half_height)), scale * (2.0 * size + 0.5 * depth)
 
 
-def plate_bed_layout(tangent, direction, length, depth, thickness, D, dx):
+def plate_bed_layout(tangent, direction, length, depth, thickness, D, dx, bed_room=None):
     """The bed around a buried plate (shared with the 3D case, :mod:`.case3d`).
 
     Room for the failure zones (a passive wedge reaches the surface about 1.5 (depth + hz)
@@ -119,7 +122,7 @@ def plate_bed_layout(tangent, direction, length, depth, thickness, D, dx):
         raise InputError(f"plate at depth {depth} m reaches the surface (half height {hz:.3g} m)")
     if direction[1] > 0 and depth - D * direction[1] <= hz + 2 * dx:
         raise InputError(f"plate moving up by {D * direction[1]:.3g} m would leave the bed (depth {depth} m)")
-    margin, below = failure_room(length, depth, hz)
+    margin, below = failure_room(length, depth, hz, bed_room)
     down = max(0.0, -D * direction[1])
     height = depth + hz + down + below
     xs_travel = D * direction[0]
@@ -158,7 +161,8 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
         gravity=9.81, window_start=0.4, n_batches=10, threads=None, rounded=False,
         extrapolate_speed=None, flip=FLIP, cfl=0.3, contact_blend="step",
         volume_smoothing=VOLUME_SMOOTHING, contact_model="field", start="geostatic",
-        contact_front=CONTACT_FRONT, elastic_strain=0.004, return_simulation=False):
+        contact_front=CONTACT_FRONT, elastic_strain=0.004, bed_room=None,
+        return_simulation=False):
     """Compute alpha(beta, gamma) for a plate in plane strain.
 
     Parameters
@@ -210,6 +214,9 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
         Field contact: cells in front of the surface where the grains are constrained too.
     elastic_strain : float
         Sets E when ``material.E`` is None (:class:`Simulation`): a quarter of it is 4 E.
+    bed_room : float or None
+        The grains left beside and under the plate, as a multiple of :func:`failure_room`'s
+        (None: 1, the tables made so far; 2 is bed-converged for the plate pushed down).
     return_simulation : bool
         Also return the :class:`Simulation` (for snapshots and plots).
 
@@ -228,7 +235,7 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
               window_start=window_start, n_batches=n_batches, threads=threads, rounded=rounded,
               flip=flip, cfl=cfl, contact_blend=contact_blend, volume_smoothing=volume_smoothing,
               contact_model=contact_model, start=start, contact_front=contact_front,
-              elastic_strain=elastic_strain)
+              elastic_strain=elastic_strain, bed_room=bed_room)
     if not extrapolate_speed:
         return _rfp_single(beta, gamma, material, speed=speed, return_simulation=return_simulation, **kw)
     fast, sim = _rfp_single(beta, gamma, material, speed=speed, return_simulation=True, **kw)
@@ -249,7 +256,7 @@ def rfp(beta, gamma, material=GLASS_BEADS, *, length, depth, thickness=None, cel
 def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_length, speed, travel,
                 preset, contact, mu_w, ppc, gravity, window_start, n_batches, threads, rounded,
                 flip, cfl, contact_blend, volume_smoothing, contact_model, start, contact_front,
-                elastic_strain, return_simulation=False):
+                elastic_strain, bed_room, return_simulation=False):
     """One run of :func:`rfp` at one speed."""
     p = PRESETS[preset]
     cells_per_length = p["cells_per_length"] if cells_per_length is None else cells_per_length
@@ -268,8 +275,10 @@ def _rfp_single(beta, gamma, material, *, length, depth, thickness, cells_per_le
                          f"the grid cannot keep its two faces apart; raise thickness or cells_per_length")
     tangent, lead, direction, r_sign = plate_geometry(beta, gamma)
     D = travel * length
+    if bed_room is not None and not bed_room > 0:
+        raise InputError(f"bed_room must be > 0 (a multiple of the rule's room), got {bed_room}")
     width, height, x0, z0, headroom, _ = plate_bed_layout(tangent, direction, length, depth,
-                                                          thickness, D, dx)
+                                                          thickness, D, dx, bed_room)
     bed = Bed(width=width, height=height, dx=dx, ppc=ppc, headroom=headroom)
     plate = Plate(length, thickness, angle=float(np.arctan2(tangent[1], tangent[0])),
                   rounded=rounded, part="plate")

@@ -266,6 +266,10 @@ def _plasticity_settings(settings, rfp=None, defaults=None):
             out[key] = _jsonable(value)
     material_params, _ = _keyword_parameters(Material, ("mu_c", "rho_c"))
     out.update(_fill(material_params, False, material, "solvers.plasticity.Material"))
+    # The bed rule's room is recorded only when a job changes it: tables made before the
+    # setting existed used the rule, and they resume unchanged.
+    if out.get("bed_room") is None:
+        out.pop("bed_room", None)
     return out
 
 

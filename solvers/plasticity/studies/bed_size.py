@@ -34,9 +34,9 @@ _LAYOUT = case.plate_bed_layout
 
 def scaled_layout(scale):
     """``plate_bed_layout`` with the side and bottom room multiplied by ``scale``."""
-    def layout(tangent, direction, length, depth, thickness, D, dx):
+    def layout(tangent, direction, length, depth, thickness, D, dx, bed_room=None):
         width, height, x0, z0, headroom, margin = _LAYOUT(
-            tangent, direction, length, depth, thickness, D, dx)
+            tangent, direction, length, depth, thickness, D, dx, bed_room)
         extra_side = (scale - 1.0) * margin
         below = height - depth  # everything under the surface-to-plate-centre column
         extra_below = (scale - 1.0) * (below - 0.5 * length * abs(tangent[1]))
