@@ -1,8 +1,10 @@
-"""The shipped grid-limit table (tables/glass_beads_lp_grid_limit.h5) against its sources.
+"""The shipped grid-limit tables (tables/glass_beads_lp_grid_limit.h5, the plate law, and
+tables/glass_beads_lp_grid_limit_faces.h5, the one-face law of the same runs) against their
+sources.
 
-It is derived, not simulated: three committed tables of the same plates at 8, 12 and 16 cells per
-plate length, extrapolated to zero grid spacing (``rft tables grid-limit``) and symmetrised. The
-tests rebuild it from those files with the README's recipe, and check what the derivation
+They are derived, not simulated: three committed tables of the same plates at 8, 12 and 16 cells
+per plate length, extrapolated to zero grid spacing (``rft tables grid-limit``) and symmetrised.
+The tests rebuild them from those files with the README's recipe, and check what the derivation
 promises: a first-order fit that the data do not reject, errors no smaller than the finest
 table's, and the symmetries.
 """
@@ -17,17 +19,31 @@ import numpy as np
 import pytest
 
 import rft
+from rft.backends.table import LOWER_ALPHA, LOWER_STDERR
 from rft.tables.grid_limit import grid_limit
 from rft.tables.schema import DONE, read_table
 from rft.tables.symmetry import symmetrize
 
 ROOT = Path(__file__).resolve().parents[1]
-TABLE = ROOT / "tables" / "glass_beads_lp_grid_limit.h5"
+NAMES = ("glass_beads_lp_grid_limit", "glass_beads_lp_grid_limit_faces")
+
+
+@pytest.fixture(scope="module", params=NAMES)
+def name(request):
+    return request.param
 
 
 @pytest.fixture(scope="module")
-def table():
-    return read_table(TABLE)
+def table(name):
+    return read_table(ROOT / "tables" / f"{name}.h5")
+
+
+def _laws(t):
+    """The table's laws with their errors: the plate's, or a one-face table's two faces."""
+    laws = [(t.alpha, t.stderr)]
+    if LOWER_ALPHA in t.extra:
+        laws.append((t.extra[LOWER_ALPHA], t.extra[LOWER_STDERR]))
+    return laws
 
 
 @pytest.fixture(scope="module")
@@ -37,30 +53,33 @@ def sources(table):
 
 
 def _at(t, beta, gamma):
+    """The plate's alpha at (beta, gamma) deg (a one-face table: its two faces summed)."""
     i = int(np.argmin(abs(np.degrees(t.beta) - beta)))
     j = int(np.argmin(abs(np.degrees(t.gamma) - gamma)))
-    return t.alpha[i, j], t.stderr[i, j]
+    return sum(law[i, j] for law, _ in _laws(t))
 
 
-def test_found_by_name_complete_and_its_sources_are_in_the_project(table, sources):
-    backend = rft.get_backend("table", name="glass_beads_lp_grid_limit")
-    assert Path(backend.table.path).resolve() == TABLE.resolve()
+def test_found_by_name_complete_and_its_sources_are_in_the_project(name, table, sources):
+    backend = rft.get_backend("table", name=name)
+    assert Path(backend.table.path).resolve() == (ROOT / "tables" / f"{name}.h5").resolve()
+    assert backend.one_face == name.endswith("_faces")
     assert np.all(table.status == DONE)
     assert table.settings["grid_limit_cells_per_length"] == [8, 12, 16]
     assert [s.settings["cells_per_length"] for s in sources] == [8, 12, 16]
 
 
-def test_the_readme_recipe_rebuilds_the_shipped_numbers(table, sources):
+def test_the_readme_recipe_rebuilds_the_shipped_numbers(name, table, sources):
     section = (ROOT / "tables" / "README.md").read_text()
-    section = re.search(r"^## glass_beads_lp_grid_limit\.h5.*?(?=^## |\Z)", section,
-                        flags=re.S | re.M).group(0)
+    section = re.search(rf"^## {name}\.h5.*?(?=^## |\Z)", section, flags=re.S | re.M).group(0)
     assert "rft tables grid-limit" in section and "rft tables symmetrize" in section
     for path in json.loads(table.attrs["grid_limit_sources"]):
         assert path in section
     rebuilt = symmetrize(grid_limit(sources))
     scale = np.abs(table.alpha).max()
-    np.testing.assert_allclose(rebuilt.alpha, table.alpha, rtol=0, atol=1e-12 * scale)
-    np.testing.assert_allclose(rebuilt.stderr, table.stderr, rtol=1e-9)
+    for (value, error), (shipped, shipped_error) in zip(_laws(rebuilt), _laws(table),
+                                                         strict=True):
+        np.testing.assert_allclose(value, shipped, rtol=0, atol=1e-12 * scale)
+        np.testing.assert_allclose(error, shipped_error, rtol=1e-9)
 
 
 def test_the_first_order_model_fits_and_the_errors_grow_by_extrapolating(table, sources):
@@ -75,21 +94,31 @@ def test_the_first_order_model_fits_and_the_errors_grow_by_extrapolating(table, 
 
 def test_edge_on_plate_ratio_and_mirror_symmetry(table):
     """alpha_z(90, 90) / alpha_z(0, 90) (the plate moving along itself against pushed flat):
-    the issue asks for <= 0.25; mirror pairs at gamma = +-90 deg exact, alpha_x(0, +-90) = 0."""
-    edge, edge_err = _at(table, 90, 90)
-    flat, flat_err = _at(table, 0, 90)
-    assert edge[1] / flat[1] <= 0.25
-    for j in (0, table.gamma.size - 1):
-        np.testing.assert_array_equal(table.alpha[::-1, j, 1], table.alpha[:, j, 1])
-        np.testing.assert_array_equal(table.alpha[::-1, j, 0], -table.alpha[:, j, 0])
-    assert _at(table, 0, 90)[0][0] == 0.0 and _at(table, 0, -90)[0][0] == 0.0
+    the issue asks for <= 0.25; mirror pairs at gamma = +-90 deg exact, alpha_x(0, +-90) = 0
+    (of each face, for a one-face table)."""
+    assert _at(table, 90, 90)[1] / _at(table, 0, 90)[1] <= 0.25
+    zero = int(np.argmin(abs(table.beta)))
+    for law, _ in _laws(table):
+        for j in (0, table.gamma.size - 1):
+            np.testing.assert_array_equal(law[::-1, j, 1], law[:, j, 1])
+            np.testing.assert_array_equal(law[::-1, j, 0], -law[:, j, 0])
+            assert law[zero, j, 0] == 0.0
 
 
-def test_a_symmetric_body_pushed_straight_down_gets_no_sideways_force():
+def test_the_one_face_table_sums_to_the_plate_table():
+    """The same runs split by face: the faces' sum is the plate law within the plate table's
+    error (each entry is fitted apart, so not to round-off)."""
+    plate = read_table(ROOT / "tables" / "glass_beads_lp_grid_limit.h5")
+    faces = read_table(ROOT / "tables" / "glass_beads_lp_grid_limit_faces.h5")
+    total = faces.alpha + faces.extra[LOWER_ALPHA]
+    assert np.all(np.abs(total - plate.alpha) <= plate.stderr + 1e-9 * np.abs(plate.alpha).max())
+
+
+def test_a_symmetric_body_pushed_straight_down_gets_no_sideways_force(name):
     import trimesh
 
     plate = rft.Body(trimesh.creation.box(extents=(0.05, 0.05, 0.002)))
-    w = rft.wrench(plate, rft.get_backend("table", name="glass_beads_lp_grid_limit"),
+    w = rft.wrench(plate, rft.get_backend("table", name=name),
                    position=(0.0, 0.0, -0.05), velocity=(0.0, 0.0, -0.01))
     assert w.force[2] > 0
     assert abs(w.force[0]) < 1e-12 * w.force[2] and abs(w.force[1]) < 1e-12 * w.force[2]
