@@ -87,11 +87,14 @@ def main(argv=None):
     parser.add_argument("--report", required=True, help="folder for the new report")
     parser.add_argument("--allow-incomplete", action="store_true",
                         help="accept a table with pending cases (a lookup that needs one fails)")
+    parser.add_argument("--method", choices=("linear", "cubic"), default="linear",
+                        help="the table's interpolation between grid angles (rft.backends.table)")
     args = parser.parse_args(argv)
     sections, notes = rescore(args.results, rft.get_backend("table", path=args.table,
+                                                           method=args.method,
                                                            allow_incomplete=args.allow_incomplete))
-    notes = (f"RFT rescored with table `{args.table}` (direct simulations from "
-             f"`{args.results}`). Original run: {notes}")
+    notes = (f"RFT rescored with table `{args.table}` ({args.method} interpolation; direct "
+             f"simulations from `{args.results}`). Original run: {notes}")
     paths = write_report(sections, args.report, notes=notes)
     print(f"wrote {paths['markdown']}, {paths['json']} and {len(paths['plots'])} plots")
 
