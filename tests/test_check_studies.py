@@ -90,3 +90,39 @@ def test_bed_effect_is_added_case_by_case_and_refused_when_a_run_is_missing(tmp_
     np.testing.assert_allclose(got.alpha, expected, atol=1e-9 * np.abs(values).max())
     with pytest.raises(SystemExit, match="no runs"):
         apply_bed_effect(rows[2:], table, tmp_path / "again.h5")
+
+
+def _case_at(dx, force, error=(1.0, 1.0)):
+    """A one-part checker case dict run at spacing ``dx`` with ``force`` (N/m)."""
+    return {"name": "circle 0 deg", "medium": "granular", "parameters": {}, "part_names": ["body"],
+            "part_forces_in_whole": [list(force)], "stderr_whole": [list(error)],
+            "part_forces_alone": [list(force)], "stderr_alone": [list(error)],
+            "force": list(force), "perimeter": {"bins": []},
+            "simulation_meta": {"dx": dx}}
+
+
+@pytest.mark.parametrize("order", [1.0, 2.0])
+def test_direct_forces_on_an_exact_power_law_extrapolate_to_its_intercept(order):
+    from solvers.check.studies.grid_limit_forces import extrapolate_case
+
+    f0, b = np.array([-600.0, 120.0]), np.array([3e4, -1e4])
+    dx = [0.0047625, 0.003175, 0.00238125]
+    out = extrapolate_case([_case_at(h, f0 + b * h ** order) for h in dx], order)
+    np.testing.assert_allclose(out["force"], f0, rtol=1e-9)
+    np.testing.assert_allclose(out["part_forces_alone"][0], f0, rtol=1e-9)
+    assert out["simulation_meta"]["dx"] == min(dx)  # the finest run's pose and settings
+    assert "perimeter" not in out  # the finest run's tractions are not the limit's
+    assert max(out["simulation_meta"]["grid_limit"]["chi2"]) < 1e-12
+    # an intercept is less certain than the points it comes from
+    assert min(out["stderr_whole"][0]) > 1.0
+
+
+def test_direct_forces_off_the_model_show_in_chi_square_and_repeats_are_refused():
+    from solvers.check.studies.grid_limit_forces import extrapolate_case
+
+    dx = [0.0047625, 0.003175, 0.00238125]
+    curved = [_case_at(h, (-600.0 + 5e6 * h ** 2, 100.0)) for h in dx]  # second order
+    chi2 = extrapolate_case(curved, 1.0)["simulation_meta"]["grid_limit"]["chi2"]
+    assert chi2[0] > 10 and chi2[1] < 1e-12
+    with pytest.raises(ValueError, match="distinct spacings"):
+        extrapolate_case([_case_at(0.003, (1.0, 1.0)), _case_at(0.003, (1.0, 1.0))])

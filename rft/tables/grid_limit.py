@@ -21,7 +21,7 @@ import numpy as np
 
 from rft.tables.schema import DONE, PENDING, RFPTable, TableError, read_table
 
-__all__ = ["grid_limit", "grid_limit_file", "grid_spacing"]
+__all__ = ["grid_limit", "grid_limit_file", "grid_spacing", "fit_line"]
 
 # Settings that may differ between the tables of one extrapolation.
 _FREE_SETTINGS = ("cells_per_length",)
@@ -59,8 +59,10 @@ def _check_alike(tables):
                              "of one extrapolation may differ only in cells_per_length")
 
 
-def _fit_line(h, a, s):
-    """Weighted least-squares line a = a0 + b h: a0, its standard error, b, the chi-square."""
+def fit_line(h, a, s):
+    """Weighted least-squares line a = a0 + b h through points with standard errors ``s``:
+    (a0, its standard error, b, the chi-square). Also used for the checker's direct forces
+    (``solvers.check.studies.grid_limit_forces``)."""
     weights = 1.0 / s  # np.polyfit weights multiply the residuals: 1/sigma for Gaussian errors
     coef, cov = np.polyfit(h, a, 1, w=weights, cov="unscaled")
     chi2 = float(np.sum(((np.polyval(coef, h) - a) * weights) ** 2))
@@ -75,7 +77,7 @@ def _extrapolate(h, alphas, stderrs, done):
     out = [np.full(alpha.shape[1:], np.nan) for _ in range(4)]
     for i, j in zip(*np.nonzero(done)):
         for c in range(alpha.shape[-1]):
-            fit = _fit_line(h, alpha[:, i, j, c], stderr[:, i, j, c])
+            fit = fit_line(h, alpha[:, i, j, c], stderr[:, i, j, c])
             for o, value in zip(out, fit):
                 o[i, j, c] = value
     if len(h) == 2:
