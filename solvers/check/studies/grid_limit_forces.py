@@ -15,7 +15,9 @@ Run (from the repository root)::
     python -m solvers.check.studies.grid_limit_forces RUN_8/results.json RUN_12/results.json \\
         RUN_16/results.json --order 1 --table TABLE.h5 [--method cubic] --report DIR
 
-Inputs may be journals (``cases.jsonl``); cases missing from any input are left out (said so).
+Inputs may be journals (``cases.jsonl``), and one spacing may come in several files (a run per
+shape); a case is extrapolated from every spacing it was run at, and left out (said so) if run at
+one only.
 """
 
 from __future__ import annotations
@@ -97,15 +99,19 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if len(a.results) < 2:
         ap.error("give runs at two or more grid spacings")
-    runs = [_granular_cases(p) for p in a.results]
-    keys = [k for k in runs[0] if all(k in r for r in runs[1:])]
-    left = sorted({k for r in runs for k in r} - set(keys))
+    by_case = {}  # (group, name) -> the case's dicts from every input (any input, any spacing)
+    for path in a.results:
+        for key, case in _granular_cases(path).items():
+            by_case.setdefault(key, []).append(case)
+    spacings = {k: {c["simulation_meta"]["dx"] for c in v} for k, v in by_case.items()}
+    left = sorted(name for (_, name), dx in spacings.items() if len(dx) < 2)
     if left:
-        print(f"left out (not in every run): {', '.join(name for _, name in left)}")
+        print(f"left out (run at one spacing only): {', '.join(left)}")
+    keys = [k for k in by_case if len(spacings[k]) >= 2]
     backend = rft.get_backend("table", path=a.table, method=a.method)
     sections = {}
     for group, name in keys:
-        case = extrapolate_case([r[(group, name)] for r in runs], a.order)
+        case = extrapolate_case(by_case[(group, name)], a.order)
         meta = case["simulation_meta"]["grid_limit"]
         f = np.array(meta["force"])
         ratio = ((f[0] - f[1]) / (f[1] - f[2])).round(2).tolist() if len(f) == 3 else None

@@ -39,12 +39,14 @@ def _grid(step, gammas=None):
     return [(b, float(g)) for b in angles if b > -90.0 + 1e-9 for g in gammas]
 
 
-def _run(beta, gamma, cells, preset):
+def _run(beta, gamma, cells, preset, depth=DEPTH):
     from solvers.plasticity import rfp
 
-    r = rfp(np.radians(beta), np.radians(gamma), length=LENGTH, depth=DEPTH,
+    r = rfp(np.radians(beta), np.radians(gamma), length=LENGTH, depth=depth,
             cells_per_length=cells, preset=preset, threads=1)
+    extra = {} if depth == DEPTH else {"depth": depth}  # journals before --depth have none
     return dict(beta=beta, gamma=gamma, cells=r.metadata["cells_per_length"], preset=preset,
+                **extra,
                 alpha=[r.alpha_x, r.alpha_z], stderr=[r.stderr_x, r.stderr_z],
                 faces=r.metadata["faces"], wall_time=r.metadata["wall_time"])
 
@@ -56,12 +58,15 @@ def _done(journal):
     return {(r["beta"], r["gamma"]): r for r in rows}
 
 
-def run(step, journal, workers, cells, preset, gammas=None):
+def run(step, journal, workers, cells, preset, gammas=None, depth=DEPTH):
     journal.parent.mkdir(parents=True, exist_ok=True)
+    depths = {r.get("depth", DEPTH) for r in _done(journal).values()}
+    if depths - {depth}:
+        raise SystemExit(f"{journal} holds runs at depth {sorted(depths)} m, not {depth} m")
     todo = [c for c in _grid(step, gammas) if c not in _done(journal)]
     print(f"{len(todo)} cases to run", flush=True)
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(_run, b, g, cells, preset) for b, g in todo]
+        futures = [pool.submit(_run, b, g, cells, preset, depth) for b, g in todo]
         for f in as_completed(futures):
             row = f.result()
             with journal.open("a") as out:
@@ -119,7 +124,7 @@ def write_table(step, journal, path, gammas=None, law="faces"):
         raise SystemExit(f"no case of the {step} deg grid is in {journal}")
     any_row = next(iter(rows.values()))
     settings = dict(preset=any_row["preset"], cells_per_length=any_row["cells"], length=LENGTH,
-                    depth=DEPTH, thickness=0.0, contact_model="field")
+                    depth=any_row.get("depth", DEPTH), thickness=0.0, contact_model="field")
     write(path, beta, gamma, upper, medium=dict(mu_c=0.38, rho_c=1638.0, g=9.81),
           settings=settings, stderr=upper_err, wall_time=wall,
           case_function="solvers.plasticity.studies.face_table", overwrite=True)
@@ -146,6 +151,8 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--cells", type=int, default=None, help="cells per plate length")
     ap.add_argument("--preset", default="production")
+    ap.add_argument("--depth", type=float, default=DEPTH,
+                    help="plate centre depth (m); the shipped tables' is 2 plate lengths")
     ap.add_argument("--gammas", default=None,
                     help="run only these gamma columns (deg, comma-separated)")
     ap.add_argument("--table", default=None, help="write the one-face table TABLE.h5 and stop")
@@ -157,7 +164,7 @@ def main(argv=None):
         write_table(a.step, a.journal, a.table, gammas, a.law)
     else:
         gammas = None if a.gammas is None else [float(g) for g in a.gammas.split(",")]
-        run(a.step, a.journal, a.workers, a.cells, a.preset, gammas)
+        run(a.step, a.journal, a.workers, a.cells, a.preset, gammas, a.depth)
 
 
 if __name__ == "__main__":
