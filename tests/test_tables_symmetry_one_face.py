@@ -165,9 +165,13 @@ def test_a_noisy_one_face_table_becomes_exactly_symmetric(one_face):
     assert np.array_equal(plate[0], plate[-1]) and plate[zero, top, 0] == 0.0
     assert "raw_plate_alpha" in t.extra
     assert "both face laws" in t.attrs["symmetrized"]
-    # 2 x 13 x 13 cases: 11 rows pair 12 faces across the half-turn, 2 rows of 26 cases pair
-    # by the mirror (b, -b) within a face and (90, 90) across them
-    assert t.attrs["symmetry_orbits"] == len(grid_orbits(t.beta, t.gamma, faces=2))
+    # by hand, 2 x 13 x 13 cases: each of the 11 rows with |gamma| < 90 has 2 pairs across the
+    # half-turn and 22 singletons; each vertical-motion row has 5 mirror pairs per face, the
+    # two faces at beta = 0 (alpha_x = 0) and one orbit of the four faces at beta = +-90 (whose
+    # alpha_x alternates in sign, and need not vanish: each face of the vertical plate moving
+    # along itself is pushed sideways, the two opposite)
+    assert t.attrs["symmetry_orbits"] == 11 * 24 + 2 * (10 + 2 + 1) == 290
+    assert t.attrs["symmetry_zero_alpha_x"] == 2 * 2
 
 
 def test_a_one_face_table_without_lower_errors_is_refused(tmp_path):

@@ -18,6 +18,8 @@ Run (from the repository root)::
         --table solvers/plasticity/studies/results/face_table_30deg.h5
 
 Cases that are images of each other under the half-turn (beta = +-90 deg) are run once.
+``--depth D`` runs the plates at centre depth D (m) instead of the shipped tables' 2 L; a journal
+holds one depth.
 """
 
 from __future__ import annotations
