@@ -28,7 +28,7 @@ import copy
 import numpy as np
 
 from rft.tables.grid_limit import fit_line
-from solvers.check.studies.rescore_rft import load_results, rebuild_case
+from solvers.check.studies.rescore_rft import load_results, rft_at_pose
 from solvers.check.types import case_result_from_dict
 
 # Force arrays of a case dict that are extrapolated, with their standard errors.
@@ -58,7 +58,8 @@ def extrapolate_case(runs, order=1):
         The finest run's dict with every part force replaced by ``F_0`` and its error by the
         intercept's, ``force`` and ``force_parts`` summed again, the perimeter dropped (it is
         the finest run's, not extrapolated), and ``simulation_meta["grid_limit"]`` holding the
-        spacings, the forces at each, the order and the chi-square per component of the whole.
+        spacings, the forces at each, the order and the chi-square per component of the whole
+        (summed over its parts; None for two spacings).
     """
     dx = np.array([r["simulation_meta"]["dx"] for r in runs], dtype=float)
     if len(np.unique(dx)) != len(dx) or len(dx) < 2:
@@ -88,7 +89,6 @@ def extrapolate_case(runs, order=1):
 def main(argv=None):
     import rft
     from solvers.check.report import write_report
-    from solvers.check.strip import plane_strain_rft
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("results", nargs="+", help="results.json (or cases.jsonl) of each run")
@@ -119,11 +119,8 @@ def main(argv=None):
               f" (chi2 {np.round(meta['chi2'], 2).tolist() if meta['chi2'] else '-'}, ratio of "
               f"changes {ratio})")
         result = case_result_from_dict(case)
-        spec = rebuild_case(result.parameters)
-        result.rft = plane_strain_rft([q.geometry for q in spec.parts],
-                                      spec.motion.moved_to(result.whole.position), backend)
-        sections.setdefault(group, {})["granular"] = (
-            sections.get(group, {}).get("granular", []) + [result])
+        result.rft = rft_at_pose(result, backend)
+        sections.setdefault(group, {}).setdefault("granular", []).append(result)
     notes = (f"Direct forces extrapolated to zero grid spacing (F = F_0 + b dx^{a.order:g}, "
              f"weighted least squares) from {', '.join(f'`{p}`' for p in a.results)}; RFT from "
              f"`{a.table}` ({a.method} interpolation) at the finest run's mean pose. Perimeter "

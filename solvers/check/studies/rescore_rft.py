@@ -62,6 +62,14 @@ def load_results(path):
     return {"sections": sections, "notes": f"cases from the journal {path}"}
 
 
+def rft_at_pose(result, backend):
+    """The RFT prediction of ``backend`` for a granular case result, at the pose its direct
+    simulation averaged over (the case rebuilt from its parameters)."""
+    case = rebuild_case(result.parameters)
+    return plane_strain_rft([q.geometry for q in case.parts],
+                            case.motion.moved_to(result.whole.position), backend)
+
+
 def rescore(results_file, backend):
     """Sections of ``results_file`` with the granular RFT predictions recomputed."""
     data = load_results(results_file)
@@ -71,9 +79,7 @@ def rescore(results_file, backend):
             results = [case_result_from_dict(r) for r in rows]
             if medium == "granular":
                 for r in results:
-                    case = rebuild_case(r.parameters)
-                    r.rft = plane_strain_rft([q.geometry for q in case.parts],
-                                             case.motion.moved_to(r.whole.position), backend)
+                    r.rft = rft_at_pose(r, backend)
             sections.setdefault(group, {})[medium] = results
     return sections, data.get("notes", "")
 

@@ -62,10 +62,11 @@ def _done(journal):
 
 def run(step, journal, workers, cells, preset, gammas=None, depth=DEPTH):
     journal.parent.mkdir(parents=True, exist_ok=True)
-    depths = {r.get("depth", DEPTH) for r in _done(journal).values()}
+    done = _done(journal)
+    depths = {r.get("depth", DEPTH) for r in done.values()}
     if depths - {depth}:
         raise SystemExit(f"{journal} holds runs at depth {sorted(depths)} m, not {depth} m")
-    todo = [c for c in _grid(step, gammas) if c not in _done(journal)]
+    todo = [c for c in _grid(step, gammas) if c not in done]
     print(f"{len(todo)} cases to run", flush=True)
     with ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(_run, b, g, cells, preset, depth) for b, g in todo]
