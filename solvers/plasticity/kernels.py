@@ -38,6 +38,12 @@ CONTACT_COULOMB = 1
 # Primitive kinds of a signed-distance shape.
 PRIM_CIRCLE = 0
 PRIM_POLYGON = 1
+STENCIL_REACH = 1.5 * np.sqrt(2.0)
+"""Longest segment from a point to one of its 9 quadratic-stencil nodes, in cells (a point sits
+within half a cell of its middle node)."""
+NEAR_POINT = STENCIL_REACH + 1.0
+"""A point further than this (cells) from a body reaches no node within ``contact_front`` (at
+most a cell) of its surface: P2G treats it as far from every body."""
 
 
 @njit(cache=True, inline="always")
@@ -92,13 +98,26 @@ def _block_bounds(n, n_blocks, b):
     return start, end
 
 
+@njit(cache=True, inline="always")
+def _node_share(i, j, fx, fz, dx, wx, wz, m, mvx, mvz, a00, a01, a10, a11, sxx, sxz, szz):
+    """What a point gives stencil node (i, j) in P2G: (weight, APIC momentum (2), internal
+    impulse (2)). For quadratic APIC grad w_i = w_i D^-1 (x_i - x_p), so the impulse is the
+    (scaled) stress times the offset; ``sxx, sxz, szz`` carry -dt V D^-1."""
+    dpx = (i - fx) * dx
+    dpz = (j - fz) * dx
+    w = wx * wz
+    return (w, w * (mvx + a00 * dpx + a01 * dpz), w * (mvz + a10 * dpx + a11 * dpz),
+            w * (sxx * dpx + sxz * dpz), w * (sxz * dpx + szz * dpz))
+
+
 @njit(cache=True, parallel=True, fastmath=True)
 def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_p, grid_v_star,
-         buf_m, buf_p, bodies, reach, box, side_mask, grid1, buf1):
+         buf, bodies, reach, box, side_mask, grid1, buf1):
     """Scatter mass, APIC momentum and internal force (dt * div sigma) to the grid.
 
-    ``buf_m`` (n_blocks, nx, nz) and ``buf_p`` (n_blocks, nx, nz, 4) are scratch buffers, one per
-    block. ``grid_m``, ``grid_p`` (momentum plus internal impulse) and ``grid_v_star`` (the
+    ``buf`` (n_blocks, nx, nz, >= 5) is scratch, one slice per block: (mass, momentum (2),
+    internal impulse (2)) per node, together so that a node's sums share a cache line.
+    ``grid_m``, ``grid_p`` (momentum plus internal impulse) and ``grid_v_star`` (the
     transferred velocity alone, momentum over mass, 0 at empty nodes: what the FLIP part of
     :func:`_g2p` subtracts) are overwritten.
 
@@ -122,11 +141,9 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
     n_int = pos.shape[0]
     i0, i1, j0, j1 = box
     for b in prange(n_blocks):
-        bm = buf_m[b]
-        bp = buf_p[b]
+        bb = buf[b]
         b1 = buf1[b]
-        bm[:, :] = 0.0
-        bp[:, :, :] = 0.0
+        bb[:, :, :5] = 0.0
         b1[i0:i1, j0:j1, :] = 0.0
         start, end = _block_bounds(n, n_blocks, b)
         for p in range(start, end):
@@ -136,8 +153,7 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
                                               reach, n_int)
             side_mask[p] = mask
             m = mass[p]
-            # Cauchy stress times current volume: force on node i is -V sigma . grad w_i, and for
-            # quadratic APIC grad w_i = w_i D^-1 (x_i - x_p).
+            # Cauchy stress times current volume: the force on node i is -V sigma . grad w_i
             k = -dt * vol0[p] * J[p] * dinv
             sxx = k * stress[p, SXX]
             sxz = k * stress[p, SXZ]
@@ -148,17 +164,29 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
             a11 = m * C[p, 1, 1]
             mvx = m * v[p, 0]
             mvz = m * v[p, 1]
+            # two loops, not one with the tests inside: most points are away from every body,
+            # and the branch-free loop is what the scatter's speed depends on
+            if kp < 0:
+                for i in range(3):
+                    wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
+                    for j in range(3):
+                        wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
+                        w, px_, pz_, fx_, fz_ = _node_share(i, j, fx, fz, dx, wx, wz, m, mvx,
+                                                            mvz, a00, a01, a10, a11, sxx, sxz,
+                                                            szz)
+                        c = bb[ix + i, iz + j]
+                        c[0] += w * m
+                        c[1] += px_
+                        c[2] += pz_
+                        c[3] += fx_
+                        c[4] += fz_
+                continue
             for i in range(3):
                 wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
-                dpx = (i - fx) * dx
                 for j in range(3):
                     wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
-                    dpz = (j - fz) * dx
-                    w = wx * wz
-                    px_ = w * (mvx + a00 * dpx + a01 * dpz)
-                    pz_ = w * (mvz + a10 * dpx + a11 * dpz)
-                    fx_ = w * (sxx * dpx + sxz * dpz)
-                    fz_ = w * (sxz * dpx + szz * dpz)
+                    w, px_, pz_, fx_, fz_ = _node_share(i, j, fx, fz, dx, wx, wz, m, mvx, mvz,
+                                                        a00, a01, a10, a11, sxx, sxz, szz)
                     if mask & (1 << (3 * i + j)):
                         c = b1[ix + i, iz + j]
                         c[0] += w * m
@@ -170,14 +198,15 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
                         c[6] += w * m * pnz
                         c[7] += w * m * kp
                     else:
-                        if kp >= 0:  # the grains' own field next to a body: its normal
-                            b1[ix + i, iz + j, 8] += w * m * pnx
-                            b1[ix + i, iz + j, 9] += w * m * pnz
-                        bm[ix + i, iz + j] += w * m
-                        bp[ix + i, iz + j, 0] += px_
-                        bp[ix + i, iz + j, 1] += pz_
-                        bp[ix + i, iz + j, 2] += fx_
-                        bp[ix + i, iz + j, 3] += fz_
+                        # the grains' own field next to a body: its normal
+                        b1[ix + i, iz + j, 8] += w * m * pnx
+                        b1[ix + i, iz + j, 9] += w * m * pnz
+                        c = bb[ix + i, iz + j]
+                        c[0] += w * m
+                        c[1] += px_
+                        c[2] += pz_
+                        c[3] += fx_
+                        c[4] += fz_
     for i in prange(nx):
         for j in range(nz):
             sm = 0.0
@@ -186,11 +215,11 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
             f0 = 0.0
             f1 = 0.0
             for b in range(n_blocks):
-                sm += buf_m[b, i, j]
-                s0 += buf_p[b, i, j, 0]
-                s1 += buf_p[b, i, j, 1]
-                f0 += buf_p[b, i, j, 2]
-                f1 += buf_p[b, i, j, 3]
+                sm += buf[b, i, j, 0]
+                s0 += buf[b, i, j, 1]
+                s1 += buf[b, i, j, 2]
+                f0 += buf[b, i, j, 3]
+                f1 += buf[b, i, j, 4]
             grid_m[i, j] = sm
             grid_p[i, j, 0] = s0 + f0
             grid_p[i, j, 1] = s1 + f1
@@ -232,7 +261,8 @@ def _point_sides(px, pz, ix, iz, origin, dx, bodies, reach, n_int):
     """Which of a point's 9 stencil nodes (base ix, iz) lie through an intruder from it.
 
     Returns (mask, k, nx, nz): the 9-bit mask (0 for a point out of every intruder's reach), the
-    nearest intruder within reach (-1 if none) and the outward unit normal of its surface at the
+    nearest intruder within reach (-1 if none, or if the point is further than ``NEAR_POINT``
+    cells from it) and the outward unit normal of its surface at the
     point (the signed-distance gradient, which for a zero-thickness segment points to the
     point's side).
     """
@@ -242,7 +272,13 @@ def _point_sides(px, pz, ix, iz, origin, dx, bodies, reach, n_int):
         return 0, -1, 0.0, 0.0
     ps, pc, pk, pp, pvs, pvc, pr, pce, vt = bodies[2], bodies[3], bodies[4], bodies[5], \
         bodies[6], bodies[7], bodies[8], bodies[9], bodies[10]
+    sd, nxo, nzo, _ = _intruder_sdf(px, pz, best, pos, angle, ps, pc, pk, pp, pvs, pvc, pr, pce,
+                                    vt)
+    if sd > NEAR_POINT * dx:  # no stencil node or front node of this point is near the body
+        return 0, -1, 0.0, 0.0
     mask = 0
+    if sd > STENCIL_REACH * dx:  # no segment to a stencil node is long enough to reach the body
+        return mask, best, nxo, nzo
     for i in range(3):
         xn = origin[0] + (ix + i) * dx
         for j in range(3):
@@ -250,7 +286,6 @@ def _point_sides(px, pz, ix, iz, origin, dx, bodies, reach, n_int):
             if _segment_hits_intruder(px, pz, xn, zn, best, pos, angle, ps, pc, pk, pvs, pvc,
                                       pr, pce, vt):
                 mask |= 1 << (3 * i + j)
-    _, nxo, nzo, _ = _intruder_sdf(px, pz, best, pos, angle, ps, pc, pk, pp, pvs, pvc, pr, pce, vt)
     return mask, best, nxo, nzo
 
 
@@ -871,7 +906,8 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_bloc
                     wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
                     dpz = (j - fz) * dx
                     w = wx * wz
-                    if mask & (1 << (3 * i + j)):
+                    # a branch-free read for the points away from every body (most of them)
+                    if mask != 0 and mask & (1 << (3 * i + j)):
                         gx = grid1[ix + i, iz + j, 1]
                         gz = grid1[ix + i, iz + j, 2]
                         vsx = grid1[ix + i, iz + j, 3]
@@ -883,9 +919,8 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_bloc
                         vsz = grid_v_star[ix + i, iz + j, 1]
                     vx += w * gx
                     vz += w * gz
-                    if flip > 0.0:
-                        sx += w * vsx
-                        sz += w * vsz
+                    sx += w * vsx
+                    sz += w * vsz
                     c00 += w * gx * dpx
                     c01 += w * gx * dpz
                     c10 += w * gz * dpx

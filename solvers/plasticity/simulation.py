@@ -244,8 +244,7 @@ class Simulation:
         self.grid_m = np.zeros((self.nx, self.nz))
         self.grid_v = np.zeros((self.nx, self.nz, 2))
         self._grid_v_star = np.zeros((self.nx, self.nz, 2))
-        self._buf_m = np.zeros((self.threads, self.nx, self.nz))
-        self._buf_p = np.zeros((self.threads, self.nx, self.nz, 4))
+        self._buf_p = np.zeros((self.threads, self.nx, self.nz, 5))  # P2G's and J-bar's scratch
         self._status = np.zeros((self.threads, 4))
         self.held_points = 0  # point-steps carried by an intruder so as not to cross it (field contact)
         self.side_mask = np.zeros(len(self.x), np.int64)
@@ -468,7 +467,7 @@ class Simulation:
         self._box = self._field_box()
         K._p2g(self.x, self.v, self.C, self.mass, self.vol0, self.J, self.stress, self.origin,
                self.bed.dx, self.dt, self.threads, self.grid_m, self.grid_v, self._grid_v_star,
-               self._buf_m, self._buf_p, self._bodies, self._reach, self._box, self.side_mask,
+               self._buf_p, self._bodies, self._reach, self._box, self.side_mask,
                self.grid1, self._buf1)
 
     def _grid_update(self):
