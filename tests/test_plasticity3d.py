@@ -271,8 +271,10 @@ def test_rankine_passive_3d_slab():
     alike); the 3D default zeroes the second field's normal velocity on the wall planes, the
     only difference from the 2D solver here (previous test)."""
     from solvers.plasticity.studies.rankine import rankine_case
-    r3, d3 = rankine_case("passive", cells=8, threads=1, slab_cells=2)
-    r2, d2 = rankine_case("passive", cells=8, threads=1)
+    # at the study's quasi-static speed the 2D force is the same (0.9786); the faster wall keeps
+    # the 3D run short
+    r3, d3 = rankine_case("passive", cells=8, threads=1, slab_cells=2, speed=0.05)
+    r2, d2 = rankine_case("passive", cells=8, threads=1, speed=0.05)
     assert abs(r3 - 1) < 0.03, r3
     assert abs(r3 / r2 - 1) < 0.002, (r3, r2)
 

@@ -43,16 +43,26 @@ def test_no_point_carries_tension_behind_a_rising_plate():
     assert np.any(sim.J >= 1.0)  # the wake opened
 
 
-@pytest.mark.parametrize("mode, cells, tol", [("passive", 8, 0.03), ("active", 16, 0.05)])
-def test_rankine_earth_pressure(mode, cells, tol):
-    """Smooth wall, 2 % lateral strain: F = 0.5 K rho g H^2 (K = K_p or K_a = 1 / K_p).
+@pytest.mark.parametrize("mode", ["passive", "active"])
+def test_rankine_earth_pressure(mode):
+    """Smooth wall, 2 % lateral strain, 16 cells per H: F = 0.5 K rho g H^2 (K = K_p or
+    K_a = 1 / K_p) within the issue's 3 %.
 
-    Measured (studies/rankine.py): passive 0.996 / 0.989 / 0.991 at 8 / 16 / 32 cells per H,
-    active 0.942 / 0.953 / 0.963 / 0.969 at 8 / 12 / 16 / 32; the issue's aim is 5 % at the
-    test's resolution: 3 % passive at 8 cells, 5 % active at 16 cells (1.4 s).
+    Measured (studies/rankine.py, the wall at its quasi-static 0.0125 m/s): passive 0.979 /
+    0.984 / 0.989, active 1.001 / 1.001 / 1.008 at 8 / 16 / 32 cells per H. At 0.05 m/s the bed
+    rings (the force swings 0.87-1.02 of the exact value) and active read 0.957 at 16 cells.
     """
-    ratio, info = rankine_case(mode, cells=cells, threads=1)
-    assert abs(ratio - 1) < tol, (ratio, info)
+    ratio, info = rankine_case(mode, cells=16, threads=1)
+    assert abs(ratio - 1) < 0.03, (ratio, info["ratio_first"], info["ratio_last"])
+
+
+def test_rankine_force_is_quasi_static_at_the_study_speed():
+    """Half the wall speed moves the active force by under 1 % (measured at 16 cells: 1.0010
+    at 0.0125 m/s, 1.0000 at 0.00625 m/s; at 0.05 m/s it was 0.957), here at 8 cells to keep it
+    short (1.0013 at 0.0125 m/s, 0.9953 at 0.00625, 0.9378 at 0.05)."""
+    fast, _ = rankine_case("active", cells=8, threads=1)
+    slow, _ = rankine_case("active", cells=8, threads=1, speed=0.00625)
+    assert abs(slow / fast - 1) < 0.01, (fast, slow)
 
 
 def test_composite_intruder_reports_each_part():

@@ -44,7 +44,15 @@ def rankine_simulation(mode, H=0.1, cells=16, width_over_H=2.0, speed=0.05,
     return sim, wall, 0.5 * a, breadth
 
 
-def rankine_case(mode, H=0.1, cells=16, width_over_H=2.0, strain=0.02, speed=0.05,
+QUASI_STATIC_SPEED = 0.0125
+"""Wall speed (m/s) of :func:`rankine_case`. The exact force is quasi-static; a wall started at
+0.05 m/s sets the bed ringing (the force swings 0.87-1.02 of it at 16 cells) and the mean over
+the last half of the travel reads 4 % low in the active case. Active / passive at 16 cells per
+H: 0.957 / 0.988 at 0.05 m/s, 0.981 / 0.986 at 0.025, 1.001 / 0.984 at 0.0125, 1.000 / 0.982 at
+0.00625 (session 9, NOTES.md)."""
+
+
+def rankine_case(mode, H=0.1, cells=16, width_over_H=2.0, strain=0.02, speed=QUASI_STATIC_SPEED,
                  material=GLASS_BEADS, threads=None, gravity=9.81, slab_cells=None):
     """Return (F_measured / F_exact, details dict) for ``mode`` in {"passive", "active"}.
 
