@@ -96,7 +96,7 @@ def test_g2p_matches_naive():
     none = NO_BODIES
     K3._g2p(x, v, C, dlogJ, grid, v_star, flip, ORIGIN, DX, dt, 2, ORIGIN + DX,
             ORIGIN + (np.array(SHAPE) - 2) * DX, status, np.zeros(n, np.int64),
-            np.zeros(SHAPE + (K3.F1_SIZE,)), none, np.zeros((0, 3)), np.zeros(0))
+            np.zeros(SHAPE + (K3.F1_SIZE,)), none, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
     np.testing.assert_allclose(v, ref_v, rtol=0, atol=1e-12)
     np.testing.assert_allclose(C, ref_C, rtol=0, atol=1e-9)
     np.testing.assert_allclose(x, ref_x, rtol=0, atol=1e-15)
@@ -298,6 +298,70 @@ def test_plate_spanning_a_slab_gives_the_2d_alpha():
     assert abs(r3.alpha_x / r2.alpha_x - 1) < 1e-6, (r3.alpha_x, r2.alpha_x)
     assert abs(r3.alpha_z / r2.alpha_z - 1) < 1e-6, (r3.alpha_z, r2.alpha_z)
     print(f"3D / 2D - 1: alpha_x {r3.alpha_x / r2.alpha_x - 1:.2e}, alpha_z {r3.alpha_z / r2.alpha_z - 1:.2e}")
+
+
+def _turning_plate_pair(omega, steps):
+    """A zero-thickness plate 6 cells long at 0.3 rad, spanning a slab two cells thick between
+    smooth walls, moving at (0.02, -0.01) m/s and turning at ``omega`` (rad/s, counter-clockwise
+    in the x-z plane), beside the plane-strain solver's plate doing the same; both settled
+    alike and run ``steps`` steps. Returns the two simulations and the per-step forces (2D per
+    metre; 3D divided by the slab's breadth)."""
+    from solvers.plasticity import Bed, Intruder, Plate, Simulation
+
+    dx = 0.005
+    bed2 = Bed(width=0.1, height=0.06, dx=dx)
+    bed3 = Bed3D(width=0.1, breadth=2 * dx, height=0.06, dx=dx)
+    p2 = Intruder(Plate(0.03, 0.0), position=(0.05, 0.035), angle=0.3, velocity=(0.02, -0.01),
+                  omega=omega)
+    p3 = Intruder3D(Plate3D(0.03, 5 * dx), position=(0.05, dx, 0.035), rotation=rotation_xz(0.3),
+                    velocity=(0.02, 0.0, -0.01), omega=(0.0, -omega, 0.0))
+    s2 = Simulation(bed2, GLASS_BEADS, [p2], threads=1)
+    # one step for both (the default step counts the turning surface at each body's bounding
+    # radius, which the 3D plate's width makes larger)
+    s3 = Simulation3D(bed3, GLASS_BEADS, [p3], threads=1, dt=s2.dt)
+    s3.field_wall_normal = True  # the 2D solver's rule on the walls (previous tests)
+    p2.ramp_time = p3.ramp_time = 10 * s2.dt
+    s2.damping_rate = s3.damping_rate = s2.material.p_wave_speed / s2.bed.height
+    for _ in range(40):
+        s2.step()
+        s3.step()
+    s2.damping_rate = s3.damping_rate = 0.0
+    s2.start_motion()
+    s3.start_motion()
+    forces = []
+    for _ in range(steps):
+        s2.step()
+        s3.step()
+        forces.append((s2.part_force[0].copy(), s3.part_force[0, [0, 2]] / (2 * dx)))
+    return s2, s3, np.array(forces)
+
+
+@pytest.fixture(scope="module")
+def turning_pair():
+    return _turning_plate_pair(4.0, 120)
+
+
+def test_a_turning_plate_in_a_slab_is_the_2d_solver_to_round_off(turning_pair):
+    """Rotating intruders: the 3D body turned by dt omega each step (a rotation vector, world
+    frame) and its surface moving at v + omega x r, in the plane-strain slab, against the 2D
+    solver's turning plate (omega counter-clockwise in x-z is (0, -omega, 0) in 3D): forces at
+    every step and the plate's attitude agree to round-off. 4 rad/s moves the plate's ends at
+    0.06 m/s, three times its translation; it turns 0.02 rad here. Measured: forces 4e-13 of
+    their size apart."""
+    s2, s3, f = turning_pair
+    assert np.abs(f[-1, 0]).max() > 1.0  # a real force
+    np.testing.assert_allclose(f[:, 1], f[:, 0], rtol=0, atol=1e-9 * np.abs(f[:, 0]).max())
+    assert s2.int_angle[0] - 0.3 > 0.01
+    np.testing.assert_allclose(s3.int_rot[0], rotation_xz(s2.int_angle[0]), atol=1e-12)
+
+
+def test_a_turning_plate_feels_the_turn(turning_pair):
+    """The turn is felt: without it the same plate gets a clearly different force (measured,
+    N/m over the last 20 steps: (-47.6, 47.5) still, (-15.2, 28.6) turning)."""
+    _, _, turning = turning_pair
+    _, _, still = _turning_plate_pair(0.0, 120)
+    change = np.linalg.norm(turning[-20:, 1].mean(axis=0) - still[-20:, 1].mean(axis=0))
+    assert change > 0.2 * np.linalg.norm(still[-20:, 1].mean(axis=0)), (turning[-1], still[-1])
 
 
 def _rest_force_of_square_plate(offset):

@@ -314,6 +314,18 @@ def _nearest_intruder(px, py, pz, pos, reach):
 
 
 @njit(cache=True, inline="always")
+def _body_velocity(px, py, pz, k, pos, vel, omega):
+    """Velocity of intruder k's surface at world point p: v + omega x (p - centre), with the
+    body turning at ``omega`` (n_int, 3) (rad/s, world frame) about its position ``pos``."""
+    rx = px - pos[k, 0]
+    ry = py - pos[k, 1]
+    rz = pz - pos[k, 2]
+    return (vel[k, 0] + omega[k, 1] * rz - omega[k, 2] * ry,
+            vel[k, 1] + omega[k, 2] * rx - omega[k, 0] * rz,
+            vel[k, 2] + omega[k, 0] * ry - omega[k, 1] * rx)
+
+
+@njit(cache=True, inline="always")
 def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
     """Which of a point's 27 stencil nodes (base ix, iy, iz) lie through an intruder from it.
 
@@ -603,14 +615,15 @@ def _wall_share(i, j, k, walls):
 
 
 @njit(cache=True, parallel=True, fastmath=True)
-def _grid_update(grid, origin, dx, dt, gravity, damping, walls, bodies, vel, contact, mu_w,
-                 part_force, grid1, box, front, reach, field_wall_normal):
+def _grid_update(grid, origin, dx, dt, gravity, damping, walls, bodies, vel, omega, contact,
+                 mu_w, part_force, grid1, box, front, reach, field_wall_normal):
     """Momentum to velocity, gravity, damping, bed walls, intruder contact (field contact).
 
     ``grid[..., 1:4]`` becomes the node velocity in place; ``part_force`` (n_int, 3) is set to
     the force of the grains on each intruder. Walls: smooth symmetry planes at node layers
     ``walls`` = (i_lo, i_hi, j_lo, j_hi, k_lo) (:func:`_fold_walls`, :func:`_mirror_ghosts`).
-    Contact: :func:`_field_contact`.
+    Contact: :func:`_field_contact`, with the bodies moving at ``vel`` and turning at ``omega``
+    (n_int, 3) about their positions.
 
     ``field_wall_normal`` False zeroes the wall-normal velocity of the second field on the wall
     planes, as of the first (the symmetry); True keeps it, the 2D solver's rule (its second
@@ -632,7 +645,7 @@ def _grid_update(grid, origin, dx, dt, gravity, damping, walls, bodies, vel, con
                     grid[i, j, k, 1 + a] = ((grid[i, j, k, 1 + a] / m + dt * gravity[a]) * damping
                                             if m > 0.0 else 0.0)
     _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravity, damping,
-                   bodies, vel, contact, mu_w, part_force)
+                   bodies, vel, omega, contact, mu_w, part_force)
     _mirror_ghosts(near, near_walls, FIELD1_AXIS, F1_MOM, F1_MOM_STAR + 3, not field_wall_normal)
     _mirror_ghosts(grid, walls, MAIN_AXIS, 1, 4)
 
@@ -655,7 +668,7 @@ def _constrain(g, c0, m, share, nvec, vb, coulomb, mu, inv_dt, part_force, k):
 
 @njit(cache=True, fastmath=True)
 def _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravity, damping,
-                   bodies, vel, contact, mu_w, part_force):
+                   bodies, vel, omega, contact, mu_w, part_force):
     """Grid update of the second velocity field, where the grains meet the intruders (the 2D
     :func:`.kernels._field_contact` in 3D): the material that sees a node through a body takes
     the body's velocity there if it approaches the surface along its points' mean outward
@@ -682,6 +695,7 @@ def _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravit
                 if k < 0:
                     k = int(c[F1_BODY] / m1 + 0.5) if m1 > 0.0 else 0
                 sd, sx, sy, sz, part = _intruder_sdf(xi, yj, zl, k, bodies)
+                vb = _body_velocity(xi, yj, zl, k, pos, vel, omega)
                 coulomb = contact[k] == CONTACT_COULOMB
                 if m1 > 0.0:
                     for a in range(3):
@@ -690,14 +704,14 @@ def _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravit
                     nn = np.sqrt(c[F1_NORMAL] ** 2 + c[F1_NORMAL + 1] ** 2 + c[F1_NORMAL + 2] ** 2)
                     for a in range(3):
                         nvec[a] = c[F1_NORMAL + a] / nn if nn > 0.0 else _pick(a, sx, sy, sz)
-                    _constrain(c, F1_MOM, m1, share, nvec, vel[k], coulomb, mu_w[k], inv_dt,
+                    _constrain(c, F1_MOM, m1, share, nvec, vb, coulomb, mu_w[k], inv_dt,
                                part_force, part)
                 m0 = grid[i, j, l, 0]
                 if front <= 0.0 or m0 <= 0.0 or n0 <= 0.0 or sd >= front * dx:
                     continue
                 for a in range(3):
                     nvec[a] = c[F1_FRONT + a] / n0
-                _constrain(grid[i, j, l], 1, m0, share, nvec, vel[k], coulomb, mu_w[k], inv_dt,
+                _constrain(grid[i, j, l], 1, m0, share, nvec, vb, coulomb, mu_w[k], inv_dt,
                            part_force, part)
 
 
@@ -705,13 +719,14 @@ def _field_contact(grid, grid1, box, front, reach, walls, origin, dx, dt, gravit
 # fastmath without "nnan" (and "ninf"): those would let LLVM assume away the NaN check below
 @njit(cache=True, parallel=True, fastmath={"nsz", "arcp", "contract", "afn", "reassoc"})
 def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, hi, status,
-         side_mask, grid1, bodies, vel, reach):
+         side_mask, grid1, bodies, vel, omega, reach):
     """Gather velocity and APIC matrix, advect, and record each point's ln det(I + dt C).
 
     As the 2D :func:`.kernels._g2p` (no J-bar): v = v_pic + flip (v_old - sum w v_star);
     positions and C follow the updated grid; a point reads the nodes of its ``side_mask``
     from the second field; a point whose step would cross an intruder's surface, relative to
-    the body moving in the same step at ``vel`` (n_int, 3), moves with the body instead, and a
+    the body moving in the same step (at ``vel`` (n_int, 3), turning at ``omega``), moves with
+    the body instead, and a
     point round-off left a hair inside a body is put back on its surface.
     ``status`` (n_blocks, 4): largest squared speed, points outside the safe box [lo, hi],
     NaN velocities, points carried or put back.
@@ -760,7 +775,7 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
             if mask != 0:
                 hit, vbx, vby, vbz = _move_hits_intruder(x[p, 0], x[p, 1], x[p, 2], dt * vx,
                                                          dt * vy, dt * vz, dt, bodies, vel,
-                                                         reach)
+                                                         omega, reach)
             if hit:  # carried by the body this step, so it stays on its own side
                 x[p, 0] += dt * vbx
                 x[p, 1] += dt * vby
@@ -864,15 +879,15 @@ def _det_step(c, dt):
 
 
 @njit(cache=True, inline="always")
-def _move_hits_intruder(px, py, pz, ux, uy, uz, dt, bodies, vel, reach):
+def _move_hits_intruder(px, py, pz, ux, uy, uz, dt, bodies, vel, omega, reach):
     """Whether the step u from p meets the nearest intruder's surface, taken relative to the
     intruder, which moves in the same step at its velocity (the 2D
     :func:`.kernels._move_hits_intruder`: a body can overrun a point as well as a point cross a
-    body). Returns (hit, vbx, vby, vbz), the last three that velocity."""
+    body). Returns (hit, vbx, vby, vbz), the last three the body's velocity at p."""
     k = _nearest_intruder(px, py, pz, bodies[0], reach)
     if k < 0:
         return False, 0.0, 0.0, 0.0
-    vbx, vby, vbz = vel[k, 0], vel[k, 1], vel[k, 2]
+    vbx, vby, vbz = _body_velocity(px, py, pz, k, bodies[0], vel, omega)
     hit = _segment_hits_intruder(px, py, pz, px + ux - dt * vbx, py + uy - dt * vby,
                                  pz + uz - dt * vbz, k, bodies)
     return hit, vbx, vby, vbz

@@ -307,9 +307,10 @@ class Simulation:
             pressure_scale = material.K_passive ** 2 * material.rho_c * max(self.g, 1e-12) * bed.height
         self.material = material.with_elasticity_for(pressure_scale, elastic_strain)
         c = self.material.p_wave_speed
-        vmax = max([_speed(it.velocity) + abs(it.omega) * 0.0 for it in self.intruders] + [0.0])
-        for it in self.intruders:
-            vmax = max(vmax, _speed(it.velocity) + abs(it.omega) * self._radius(it))
+        # the fastest surface point: translation plus turning (omega a number in 2D, a vector
+        # in 3D) at the body's bounding radius
+        vmax = max([_speed(it.velocity) + float(np.linalg.norm(it.omega)) * self._radius(it)
+                    for it in self.intruders] + [0.0])
         self._vmax = vmax
         dt_max = 0.5 * dx / (c + vmax)  # beyond ~0.5 explicit MPM with APIC blows up
         self.dt = cfl * dx / (c + vmax) if dt is None else float(dt)

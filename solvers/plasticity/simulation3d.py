@@ -13,8 +13,8 @@ settling, running, force records and checks; only the state, the grid and the fo
     constitutive update  seed Eq. S1/S2 (Jaumann trial stress, radial return, opening rule)
 
 Intruders: boxes, zero-thickness plates and closed meshes (:class:`~.shapes3d.Mesh3D`, a
-trimesh whose signed distance is sampled once), and unions of them. Not yet in 3D: rotating
-intruders, the node contact, J-bar, snapshots.
+trimesh whose signed distance is sampled once), and unions of them, moving and turning at
+prescribed velocities. Not yet in 3D: the node contact, J-bar, snapshots.
 
 Example
 -------
@@ -30,6 +30,7 @@ Example
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from . import kernels3d as K3
 from .errors import InputError
@@ -89,7 +90,7 @@ class Bed3D:
 
 @dataclass
 class Intruder3D:
-    """A rigid body moving at a prescribed velocity (no rotation in this version).
+    """A rigid body moving and turning at prescribed velocities.
 
     Parameters
     ----------
@@ -97,10 +98,14 @@ class Intruder3D:
     position : (3,) float, world position of the body origin (m)
     rotation : (3, 3) float or None, columns are the body axes in the world frame
         (:func:`.shapes3d.rotation_xz`); None is the identity
-    velocity : (3,) float, target velocity (m/s), reached after ``ramp_time``
+    velocity : (3,) float, target velocity (m/s) of the body origin, reached after ``ramp_time``
     contact : {"rough", "coulomb"}; mu_w : float (see :class:`~solvers.plasticity.Intruder`)
     ramp_time : float or None, default 10 P-wave transits of the bed height
     name : str
+    omega : (3,) float, target angular velocity (rad/s, world frame) about the body origin,
+        ramped with the velocity; a surface point at r from the origin moves at
+        velocity + omega x r. (The plane-strain solver's omega, counter-clockwise in the x-z
+        plane, is (0, -omega, 0) here.)
     """
 
     shape: object
@@ -111,17 +116,18 @@ class Intruder3D:
     mu_w: float = 0.0
     ramp_time: float = None
     name: str = "intruder"
-    omega = 0.0  # the 2D driver's angular velocity: rotation is not in the 3D solver yet
+    omega: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
         if self.contact not in ("rough", "coulomb"):
             raise InputError(f"contact must be 'rough' or 'coulomb', got {self.contact!r}")
         if self.mu_w < 0:
             raise InputError(f"mu_w must be >= 0, got {self.mu_w}")
-        for name in ("position", "velocity"):
+        for name in ("position", "velocity", "omega"):
             value = np.asarray(getattr(self, name), float)
             if value.shape != (3,) or not np.all(np.isfinite(value)):
                 raise InputError(f"intruder {name} must be three finite numbers, got {getattr(self, name)}")
+        self.omega = np.asarray(self.omega, float)
         rot = np.eye(3) if self.rotation is None else np.asarray(self.rotation, float)
         if rot.shape != (3, 3) or not np.allclose(rot.T @ rot, np.eye(3), atol=1e-9) \
                 or np.linalg.det(rot) < 0:
@@ -206,8 +212,8 @@ class Simulation3D(Simulation):
                     self.part_names.append((it.name, b.part))
                 part.append(self.part_names.index((it.name, b.part)))
                 owner.append(k)
-                off.append(it.rotation @ np.asarray(b.centre))
-                rot.append(it.rotation @ b.rotation)
+                off.append(np.asarray(b.centre, float))  # body frame; placed each step
+                rot.append(b.rotation)
                 half.append(b.half)
                 if getattr(b, "kind", "box") == "grid":
                     origin, h, v = b.sample(self.bed.dx, margin)
@@ -218,17 +224,20 @@ class Simulation3D(Simulation):
                     kind.append(K3.PRIM_BOX)
                     grid.append([0.0] * 8)
         self.int_pos = np.array([it.position for it in its], float).reshape(n, 3)
+        self.int_rot = np.array([it.rotation for it in its], float).reshape(n, 3, 3)
         self._prim_owner = np.asarray(owner, np.int64)
         self._prim_off = np.asarray(off, float).reshape(-1, 3)
-        self._prim_pos = self.int_pos[self._prim_owner] + self._prim_off
+        self._prim_body_rot = np.asarray(rot, float).reshape(-1, 3, 3)
+        self._prim_pos = np.empty_like(self._prim_off)
+        self._prim_rot = np.empty_like(self._prim_body_rot)
+        self._place_primitives()
         self._prim = (np.asarray(start, np.int64), np.asarray(count, np.int64), self._prim_pos,
-                      np.asarray(rot, float).reshape(-1, 3, 3),
+                      self._prim_rot,
                       np.asarray(half, float).reshape(-1, 3), np.asarray(part, np.int64),
                       np.asarray(kind, np.int64), np.asarray(grid, float).reshape(-1, 8),
                       np.concatenate(values))
         self.int_vel = np.zeros((n, 3))
-        self.int_angle = np.zeros(n)  # the 2D driver advances these; no rotation in 3D yet
-        self.int_omega = np.zeros(n)
+        self.int_omega = np.zeros((n, 3))
         self.int_contact = np.array([CONTACT_ROUGH if it.contact == "rough" else CONTACT_COULOMB
                                      for it in its], np.int64)
         self.int_mu = np.array([it.mu_w for it in its], float)
@@ -236,9 +245,22 @@ class Simulation3D(Simulation):
         self._bound_radius = np.array([it.shape.bound_radius() for it in its])
         self._reach = self._bound_radius + FIELD_REACH_3D * self.bed.dx
 
+    def _place_primitives(self):
+        """Each box's world centre and axes from its body's position and rotation."""
+        body_rot = self.int_rot[self._prim_owner]
+        self._prim_pos[:] = self.int_pos[self._prim_owner] + np.einsum("pij,pj->pi", body_rot,
+                                                                       self._prim_off)
+        self._prim_rot[:] = body_rot @ self._prim_body_rot
+
     def _advance_intruders(self):
-        super()._advance_intruders()
-        self._prim_pos[:] = self.int_pos[self._prim_owner] + self._prim_off
+        """Move each body by dt v and turn it by dt omega about its origin (the rotation by the
+        vector dt omega, composed on the left: omega is in the world frame)."""
+        self.int_pos += self.dt * self.int_vel
+        turning = np.flatnonzero(np.any(self.int_omega != 0.0, axis=1))
+        if len(turning):
+            step = Rotation.from_rotvec(self.dt * self.int_omega[turning]).as_matrix()
+            self.int_rot[turning] = step @ self.int_rot[turning]
+        self._place_primitives()
 
     def _sdf_points(self, pts, k):
         out = np.empty(len(pts))
@@ -299,7 +321,7 @@ class Simulation3D(Simulation):
         damping = np.exp(-self.damping_rate * self.dt)
         gravity = np.array([0.0, 0.0, -self.g * self.gravity_scale])
         K3._grid_update(self.grid, self.origin, self.bed.dx, self.dt, gravity, damping, self.walls,
-                        self._bodies, self.int_vel, self.int_contact, self.int_mu,
+                        self._bodies, self.int_vel, self.int_omega, self.int_contact, self.int_mu,
                         self.part_force, self.grid1, self._box, self.contact_front, self._reach,
                         self.field_wall_normal)
 
@@ -307,7 +329,7 @@ class Simulation3D(Simulation):
         K3._g2p(self.x, self.v, self.C, self.dlogJ, self.grid, self._grid_v_star, self.flip,
                 self.origin, self.bed.dx, self.dt, self.threads, self.safe_lo, self.safe_hi,
                 self._status, self.side_mask, self.grid1, self._bodies, self.int_vel,
-                self._reach)
+                self.int_omega, self._reach)
         self._check()
 
     def _constitutive_update(self):
