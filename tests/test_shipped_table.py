@@ -27,12 +27,17 @@ def table():
     return read_table(TABLE)
 
 
+def readme_section_of(file_name):
+    """The section of tables/README.md headed ``## FILE_NAME``, up to the next such heading."""
+    text = (TABLES / "README.md").read_text()
+    match = re.search(rf"^## {re.escape(file_name)}.*?(?=^## |\Z)", text, flags=re.S | re.M)
+    assert match, f"tables/README.md has no section for {file_name}"
+    return match.group(0)
+
+
 @pytest.fixture(scope="module")
 def readme_section():
-    text = (TABLES / "README.md").read_text()
-    match = re.search(r"^## glass_beads_lp\.h5.*?(?=^## |\Z)", text, flags=re.S | re.M)
-    assert match, "tables/README.md has no section for glass_beads_lp.h5"
-    return match.group(0)
+    return readme_section_of(TABLE.name)
 
 
 def _readme_command(section):

@@ -110,6 +110,43 @@ def _node_share(i, j, fx, fz, dx, wx, wz, m, mvx, mvz, a00, a01, a10, a11, sxx, 
             w * (sxx * dpx + sxz * dpz), w * (sxz * dpx + szz * dpz))
 
 
+@njit(cache=True, inline="always")
+def _scatter(bb, b1, mask, near, kp, pnx, pnz, ix, iz, fx, fz, dx, wx0, wx1, wx2, wz0, wz1, wz2,
+             m, mvx, mvz, a00, a01, a10, a11, sxx, sxz, szz):
+    """Add one point's mass, APIC momentum and impulse (:func:`_node_share`) to its 9 stencil
+    nodes (base ix, iz): to the block buffer ``bb`` (nx, nz, >= 5) or, for the nodes of
+    ``mask``, to the second field ``b1``. ``near`` (a constant at each call, so that the far
+    call compiles without the tests, which is what the scatter's speed depends on): the point
+    is near intruder ``kp``, whose outward normal at the point is (pnx, pnz); its own-field
+    nodes then add that normal to the second field's front normal (``b1[..., 8:10]``)."""
+    for i in range(3):
+        wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
+        for j in range(3):
+            wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
+            w, px_, pz_, fx_, fz_ = _node_share(i, j, fx, fz, dx, wx, wz, m, mvx, mvz, a00, a01,
+                                                a10, a11, sxx, sxz, szz)
+            if near:
+                if mask & (1 << (3 * i + j)):
+                    c = b1[ix + i, iz + j]
+                    c[0] += w * m
+                    c[1] += px_ + fx_
+                    c[2] += pz_ + fz_
+                    c[3] += px_
+                    c[4] += pz_
+                    c[5] += w * m * pnx
+                    c[6] += w * m * pnz
+                    c[7] += w * m * kp
+                    continue
+                b1[ix + i, iz + j, 8] += w * m * pnx
+                b1[ix + i, iz + j, 9] += w * m * pnz
+            c = bb[ix + i, iz + j]
+            c[0] += w * m
+            c[1] += px_
+            c[2] += pz_
+            c[3] += fx_
+            c[4] += fz_
+
+
 @njit(cache=True, parallel=True, fastmath=True)
 def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_p, grid_v_star,
          buf, bodies, reach, box, side_mask, grid1, buf1):
@@ -164,49 +201,13 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid_m, grid_
             a11 = m * C[p, 1, 1]
             mvx = m * v[p, 0]
             mvz = m * v[p, 1]
-            # two loops, not one with the tests inside: most points are away from every body,
-            # and the branch-free loop is what the scatter's speed depends on
+            # a point far from every body (most) takes the loop without the side tests
             if kp < 0:
-                for i in range(3):
-                    wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
-                    for j in range(3):
-                        wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
-                        w, px_, pz_, fx_, fz_ = _node_share(i, j, fx, fz, dx, wx, wz, m, mvx,
-                                                            mvz, a00, a01, a10, a11, sxx, sxz,
-                                                            szz)
-                        c = bb[ix + i, iz + j]
-                        c[0] += w * m
-                        c[1] += px_
-                        c[2] += pz_
-                        c[3] += fx_
-                        c[4] += fz_
-                continue
-            for i in range(3):
-                wx = wx0 if i == 0 else (wx1 if i == 1 else wx2)
-                for j in range(3):
-                    wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
-                    w, px_, pz_, fx_, fz_ = _node_share(i, j, fx, fz, dx, wx, wz, m, mvx, mvz,
-                                                        a00, a01, a10, a11, sxx, sxz, szz)
-                    if mask & (1 << (3 * i + j)):
-                        c = b1[ix + i, iz + j]
-                        c[0] += w * m
-                        c[1] += px_ + fx_
-                        c[2] += pz_ + fz_
-                        c[3] += px_
-                        c[4] += pz_
-                        c[5] += w * m * pnx
-                        c[6] += w * m * pnz
-                        c[7] += w * m * kp
-                    else:
-                        # the grains' own field next to a body: its normal
-                        b1[ix + i, iz + j, 8] += w * m * pnx
-                        b1[ix + i, iz + j, 9] += w * m * pnz
-                        c = bb[ix + i, iz + j]
-                        c[0] += w * m
-                        c[1] += px_
-                        c[2] += pz_
-                        c[3] += fx_
-                        c[4] += fz_
+                _scatter(bb, b1, 0, False, -1, 0.0, 0.0, ix, iz, fx, fz, dx, wx0, wx1, wx2, wz0,
+                         wz1, wz2, m, mvx, mvz, a00, a01, a10, a11, sxx, sxz, szz)
+            else:
+                _scatter(bb, b1, mask, True, kp, pnx, pnz, ix, iz, fx, fz, dx, wx0, wx1, wx2, wz0,
+                         wz1, wz2, m, mvx, mvz, a00, a01, a10, a11, sxx, sxz, szz)
     for i in prange(nx):
         for j in range(nz):
             sm = 0.0
