@@ -145,3 +145,18 @@ def test_a_grid_limit_table_gives_the_direct_runs_its_finest_grid(tmp_path):
     grid_limit_file(paths, limit)
     args = _resolved("--table", str(limit))
     assert args.dx == pytest.approx(TABLE_LENGTH / TABLE_CELLS)
+
+
+def test_table_method_reaches_the_backend_and_the_journal_only_when_cubic(tmp_path):
+    """``--table-method cubic`` interpolates the table bicubically and is a journal setting
+    (its RFT forces differ); the default, linear, is not recorded, so the journals made before
+    the option existed still resume."""
+    from solvers.check.cli import _granular_backend, _journal
+
+    path = _table(tmp_path, "t", thickness=None, contact_model="field")
+    linear = _resolved("--table", path, "--report", str(tmp_path / "a"))
+    cubic = _resolved("--table", path, "--table-method", "cubic", "--report", str(tmp_path / "b"))
+    assert _granular_backend(linear)._method == "linear"
+    assert _granular_backend(cubic)._method == "cubic"
+    assert "table_method" not in _journal(linear, "granular").settings
+    assert _journal(cubic, "granular").settings["table_method"] == "cubic"

@@ -2,7 +2,8 @@
 
     rft check run [--medium granular,viscous,granular3d] [--shapes v135,flat,circle,diamond]
                   [--phi-step DEG] [--directions DEG,...] [--report DIR] [--json FILE]
-                  granular: [--table FILE | --li2013-zeta Z] [--dx M] [--travel M]
+                  granular: [--table FILE [--table-method linear|cubic] | --li2013-zeta Z]
+                            [--dx M] [--travel M]
                             [--length M] [--thickness M] [--depth M] [--radius M]
                             [--split] [--perimeter-bins N] [--threads N]
                   viscous:  [--n CELLS] [--eta PA_S] [--viscous-depth M | --unbounded]
@@ -45,7 +46,8 @@ def _granular_backend(args):
     import rft
 
     if args.table:
-        return rft.get_backend("table", path=args.table)
+        return rft.get_backend("table", path=args.table,
+                               method=getattr(args, "table_method", "linear"))
     if args.li2013_zeta:
         return rft.get_backend("li2013", zeta=args.li2013_zeta)
     return None
@@ -248,6 +250,10 @@ def _journal(args, medium):
         from rft.tables.schema import read_table
 
         settings["table_modified"] = read_table(args.table).attrs.get("modified")
+        # recorded only when not the default, so that the journals made before the option
+        # existed (linear interpolation) still resume
+        if getattr(args, "table_method", "linear") != "linear":
+            settings["table_method"] = args.table_method
     return Journal(path, settings)
 
 
@@ -273,6 +279,8 @@ def _settings_note(args, media=("granular",)) -> str:
         if medium in media:
             shown = ", ".join(f"{k}={values[k]}" for k in keys if k in values)
             lines.append(f"{medium} settings: {shown}.")
+    if values.get("table"):
+        lines.append(f"Table interpolation: {values.get('table_method', 'linear')}.")
     if "granular" in media:
         lines.append("Granular forces are per metre of thickness (plane strain), from MPM at "
                      "the table's grid spacing; the RFT prediction uses the table, at each "
@@ -346,6 +354,10 @@ def _add_granular(parser):
     g = parser.add_argument_group("granular (plane-strain MPM)")
     g.add_argument("--table", help="RFP table (HDF5) for the RFT prediction (granular3d: a 3D "
                                    "table; without one, rft3d)")
+    g.add_argument("--table-method", choices=("linear", "cubic"), default="linear",
+                   help="the table's interpolation (rft.get_backend('table', method=...)); "
+                        "cubic suits coarse (30 deg) plane-strain tables; 3D tables are "
+                        "trilinear only")
     g.add_argument("--li2013-zeta", type=float, default=None,
                    help="use the li2013 fit with this scale (N/m^3) instead of a table")
     g.add_argument("--dx", type=float, default=None,
