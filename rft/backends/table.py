@@ -519,7 +519,11 @@ class TableBackend(Backend):
         "not settled (plane strain against 3D, the table's grid and time-step errors, rft3d's "
         "unchecked coefficients). 3D elements as in li2013. A 3D table (psi axis, made by "
         "rft tables generate --psi-step with the 3D solver) gives the full 3D traction "
-        "alpha(beta, gamma, psi), like rft3d.")
+        "alpha(beta, gamma, psi), like rft3d; shipped: glass_beads_lp_3d_4cells (the 3D "
+        "solver's square plate, 45 deg steps, a coarse 4 cells per side whose values are "
+        "likely 30-45 % high; at that resolution the square plate pushed down gets 1.59 "
+        "times the plane-strain alpha): on the same 5 cm plate 1.05, 1.60 and 4.4 times "
+        "rft3d's force.")
     description = "alpha interpolated in an HDF5 RFP table from the plasticity solver"
 
     def __init__(self, path=None, *, name=None, method="linear", allow_incomplete=False):
