@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rft.tables.schema import DONE, SCHEMA_VERSION, angle_grid, read_table
+from rft.tables.schema import DONE, SCHEMA_VERSION, angle_grid, psi_grid, read_table
 from solvers.sweep.cli import _settings, build_parser
 from solvers.sweep.cases import plasticity_case, qualified_name, resolve_settings
 from solvers.sweep.job import _differences
@@ -62,16 +62,23 @@ def test_the_file_carries_checksums_and_points_inside_the_project(table):
     assert (TABLES.parent / "docs" / "conventions.md").is_file()
 
 
+def readme_command_differences(table, section, case_function, psi_axis=False):
+    """(the README command's output file, what its job's resume check finds different from
+    ``table``'s record: [] when rerunning the command would resume the file)."""
+    args = build_parser().parse_args(_readme_command(section))
+    medium = {"mu_c": args.mu, "rho_c": args.rho_c, "g": args.g}
+    settings = resolve_settings(case_function, _settings(args))
+    beta, gamma = angle_grid(args.beta_step, args.gamma_step)
+    psi = psi_grid(args.psi_step) if psi_axis else None
+    return Path(args.out), _differences(table, medium, settings, qualified_name(case_function),
+                                        beta, gamma, psi)
+
+
 def test_the_readme_command_resumes_this_file(table, readme_section):
     """Rerun today, the README's command resumes this file: the job's check finds no setting
     that differs (so every case counts as done). The README names the commit that made it."""
-    args = build_parser().parse_args(_readme_command(readme_section))
-    assert Path(args.out).name == TABLE.name
-    medium = {"mu_c": args.mu, "rho_c": args.rho_c, "g": args.g}
-    settings = resolve_settings(plasticity_case, _settings(args))
-    beta, gamma = angle_grid(args.beta_step, args.gamma_step)
-    differences = _differences(table, medium, settings, qualified_name(plasticity_case), beta,
-                               gamma)
+    out, differences = readme_command_differences(table, readme_section, plasticity_case)
+    assert out.name == TABLE.name
     assert differences == []
     assert table.attrs["git_commit"][:7] in readme_section
     assert "resumes where it stopped" in readme_section

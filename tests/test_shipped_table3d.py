@@ -10,13 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rft.tables.schema import DONE, angle_grid, psi_grid, read_table
+from rft.tables.schema import DONE, read_table
 from rft.tables.symmetry3d import MIRROR
-from solvers.sweep.cases import plasticity_case3d, qualified_name, resolve_settings
-from solvers.sweep.cli import _settings, build_parser
-from solvers.sweep.job import _differences
+from solvers.sweep.cases import plasticity_case3d
 
-from test_shipped_table import _readme_command, readme_section_of
+from test_shipped_table import readme_command_differences, readme_section_of
 
 NAME = "glass_beads_lp_3d_4cells"
 TABLE = Path(__file__).resolve().parents[1] / "tables" / f"{NAME}.h5"
@@ -45,13 +43,9 @@ def test_found_by_name_complete_with_a_psi_axis(table):
 def test_the_readme_command_resumes_this_file(table, readme_section):
     """The README's command, rerun today, finds no setting that differs from the file's record
     (so it resumes it, every case done); the README names the commit that made it."""
-    args = build_parser().parse_args(_readme_command(readme_section))
-    assert Path(args.out).name == TABLE.name
-    medium = {"mu_c": args.mu, "rho_c": args.rho_c, "g": args.g}
-    settings = resolve_settings(plasticity_case3d, _settings(args))
-    beta, gamma = angle_grid(args.beta_step, args.gamma_step)
-    differences = _differences(table, medium, settings, qualified_name(plasticity_case3d), beta,
-                               gamma, psi_grid(args.psi_step))
+    out, differences = readme_command_differences(table, readme_section, plasticity_case3d,
+                                                  psi_axis=True)
+    assert out.name == TABLE.name
     assert differences == []
     assert table.attrs["git_commit"][:7] in readme_section
 

@@ -20,7 +20,7 @@ member of that pair with n_r >= 0; both give the same world-frame force.
 """
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 

@@ -5,7 +5,6 @@ alpha_z(0, 0) = 0.375 alpha_z(0, pi/2), alpha_x(0, 0) = 0.136 alpha_z(0, pi/2)).
 Run:  python -m solvers.plasticity.studies.lift
 """
 
-import numpy as np
 
 from solvers.plasticity import GLASS_BEADS, rfp
 

@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from solvers.plasticity import GLASS_BEADS, Bed, Intruder, Plate, Polygon, Simulation
+from solvers.plasticity import GLASS_BEADS, Bed, Intruder, Polygon, Simulation
 
 
 def rankine_simulation(mode, H=0.1, cells=16, width_over_H=2.0, speed=0.05,
