@@ -907,7 +907,8 @@ def _g2p(x, v, C, mass, dlogJ, grid_v, grid_v_star, flip, origin, dx, dt, n_bloc
                     wz = wz0 if j == 0 else (wz1 if j == 1 else wz2)
                     dpz = (j - fz) * dx
                     w = wx * wz
-                    # a branch-free read for the points away from every body (most of them)
+                    # mask != 0 first: for the points away from every body (most) one
+                    # predictable test; the FLIP sums are taken unconditionally (cheaper)
                     if mask != 0 and mask & (1 << (3 * i + j)):
                         gx = grid1[ix + i, iz + j, 1]
                         gz = grid1[ix + i, iz + j, 2]
