@@ -115,25 +115,35 @@ def _agree_both(a, b, k=2.0):
             and abs(a.alpha_z - b.alpha_z) < k * np.hypot(a.stderr_z, b.stderr_z))
 
 
-def test_plate_moving_along_itself_depends_on_speed_only_through_speed_over_time_step(
-        drag_base):
-    """Rate independence: half the speed with half the time step gives the same alpha(0, 0).
-    (At a fixed time step it does not: below.)"""
-    slow = rfp(0.0, 0.0, GLASS_BEADS, speed=0.1, cfl=0.15, **SMALL)
-    # dt = cfl dx / (c + V): half the CFL number at half the speed is half the step to 1 %
-    assert slow.metadata["dt"] == pytest.approx(drag_base.metadata["dt"] / 2, rel=1e-2)
-    assert _agree_both(slow, drag_base), (slow.alpha_x, slow.alpha_z, drag_base.alpha_x,
+def test_plate_moving_along_itself_independent_of_time_step(drag_base):
+    """Half the time step at the same speed gives the same alpha(0, 0)."""
+    fine = rfp(0.0, 0.0, GLASS_BEADS, speed=0.2, cfl=0.15, **SMALL)
+    # dt = cfl dx / (c + V)
+    assert fine.metadata["dt"] == pytest.approx(drag_base.metadata["dt"] / 2, rel=1e-6)
+    assert _agree_both(fine, drag_base), (fine.alpha_x, fine.alpha_z, drag_base.alpha_x,
                                           drag_base.alpha_z)
 
 
-@pytest.mark.xfail(strict=True, reason="known: at a fixed time step the force on a plate "
-                   "moving along itself depends on V / dt, a time-step error that shrinks as "
-                   "V / dt grows (this grid: drag -18 %, lift -18 % from 0.2 to 0.05 m/s; "
-                   "NOTES.md, session 5)")
-def test_plate_moving_along_itself_independent_of_speed(drag_base):
+def test_plate_moving_along_itself_independent_of_speed():
+    """Rate independence at a fixed time step: half the speed, same alpha(0, 0). (0.1 and 0.05
+    m/s: at 0.2 m/s this shallow plate's drag carries about 5 % of inertia, ~ rho V^2 over
+    rho g d = 0.07 here; NOTES.md, session 10.)"""
+    fast = rfp(0.0, 0.0, GLASS_BEADS, speed=0.1, **SMALL)
     slow = rfp(0.0, 0.0, GLASS_BEADS, speed=0.05, **SMALL)
-    assert _agree_both(slow, drag_base), (slow.alpha_x, slow.alpha_z, drag_base.alpha_x,
-                                          drag_base.alpha_z)
+    assert slow.metadata["dt"] == pytest.approx(fast.metadata["dt"], rel=1e-2)
+    assert _agree_both(slow, fast), (slow.alpha_x, slow.alpha_z, fast.alpha_x, fast.alpha_z)
+
+
+def test_an_apic_share_makes_the_drag_depend_on_speed_over_time_step(drag_base):
+    """Why the FLIP fraction is 1 - 1e-5 (NOTES.md, session 10): with the old 0.99, the drag of
+    the plate moving along itself grows with (1 - flip) (V / dt)^2, so at a fixed step a
+    quarter of the speed reads 18 % less on this grid (measured 0.0405 -> 0.0333 N/cm^3), and
+    both lie above the default's 0.031 (0.2 m/s) and 0.029 (0.05 m/s)."""
+    fast = rfp(0.0, 0.0, GLASS_BEADS, speed=0.2, flip=0.99, **SMALL)
+    slow = rfp(0.0, 0.0, GLASS_BEADS, speed=0.05, flip=0.99, **SMALL)
+    assert fast.metadata["flip"] == 0.99
+    assert slow.alpha_x < 0.9 * fast.alpha_x, (slow.alpha_x, fast.alpha_x)
+    assert fast.alpha_x > 1.15 * drag_base.alpha_x, (fast.alpha_x, drag_base.alpha_x)
 
 
 @pytest.mark.parametrize("gamma", [np.pi / 2, 0.0])

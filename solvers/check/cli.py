@@ -246,6 +246,12 @@ def _journal(args, medium):
                 **{k: values[k] for k in keys if k in values and k not in _NOT_RESULT_KEYS}}
     if medium == "granular3d":
         settings["margin"] = _margin3d(args)  # the margin the runs use
+    if medium in ("granular", "granular3d"):
+        from solvers.plasticity.simulation import FLIP
+
+        # the solver's transfer sets the drag (session 10), so a journal made with another
+        # default (none recorded: 0.99) is not resumed
+        settings["flip"] = FLIP
     if medium in ("granular", "granular3d") and args.table:
         from rft.tables.schema import read_table
 

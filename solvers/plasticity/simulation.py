@@ -163,8 +163,13 @@ VOLUME_SMOOTHING = False
 depended on the time step about twice as much (NOTES.md), and with the mirror walls and FLIP a
 settled bed passes the geostatic checks without it."""
 
-FLIP = 0.99
-"""Default FLIP fraction of the point velocity update (0 is pure APIC). See Simulation.__init__."""
+FLIP = 0.99999
+"""Default FLIP fraction of the point velocity update (0 is pure APIC). See Simulation.__init__.
+
+0.99 until session 10. The APIC share 1 - flip removes the non-affine velocity every step, and
+the drag of a plate moving along itself grew with (1 - flip) (V / dt)^2: the fixed-step speed
+dependence of sessions 2-9 (NOTES.md, "Session 10"). At 1e-5 that group is small enough for
+every case measured; 1e-6 gives the same alpha."""
 
 
 def _speed(velocity):
@@ -294,7 +299,8 @@ class Simulation:
         # (NOTES.md; 8 cells, 0.05 m/s, CFL 0.3 -> 0.075, i.e. dt / 4): APIC + ramp +12.2 %,
         # APIC + step +9.9 %, FLIP 0.8 +5.1 %, FLIP 0.8 without J-bar +4.3 %, 0.95 without
         # J-bar +2.1 %, 0.99 without J-bar +1.5 % (1.3 standard errors). Rankine stays within
-        # 4 % at every setting tried.
+        # 4 % at every setting tried. Session 10: that case is the least sensitive one; the
+        # plate moving along itself is flat in speed and step only with 1 - flip near 1e-5.
         if not 0.0 <= flip < 1.0:
             raise InputError(f"flip must be in [0, 1), got {flip}")
         self.flip = float(flip)

@@ -9,7 +9,7 @@ least-squares line in dx through every grid (first-order convergence; its chi^2 
 the line fits).
 
 Run:  python -m solvers.plasticity.studies.convergence [--cells 8 12 16 24] [--jobs 2]
-          [--front 0.5] [--model field|node] [--thickness-cells T] [--out FILE]
+          [--front 0.5] [--model field|node] [--thickness-cells T] [--flip F] [--out FILE]
 """
 
 import argparse
@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 
-from solvers.plasticity.simulation import CONTACT_FRONT
+from solvers.plasticity.simulation import CONTACT_FRONT, FLIP
 from solvers.plasticity.studies._runs import run_all
 
 RESULTS = Path(__file__).parent / "results"
@@ -26,9 +26,11 @@ CASES = (("pushed down", 0.0, 90.0, "alpha_z"), ("vertical dragged", 90.0, 0.0, 
          ("horizontal dragged", 0.0, 0.0, "alpha_x"), ("horizontal dragged lift", 0.0, 0.0, "alpha_z"))
 
 
-def settings(beta, gamma, cells, model, front, thickness_cells, speed):
+def settings(beta, gamma, cells, model, front, thickness_cells, speed, flip=None):
     s = dict(beta_deg=beta, gamma_deg=gamma, cells_per_length=cells, speed=speed,
              contact_model=model)
+    if flip is not None:  # the runs before session 10 record none: FLIP 0.99
+        s["flip"] = flip
     if model == "field":
         s["contact_front"] = front
     if thickness_cells is not None:
@@ -55,12 +57,14 @@ def main(argv=None):
     ap.add_argument("--thickness-cells", type=float, default=None,
                     help="plate thickness in cells (default: the model's, 0 for field)")
     ap.add_argument("--speed", type=float, default=0.2)
+    ap.add_argument("--flip", type=float, default=FLIP,
+                    help="FLIP fraction (default: the solver's; recorded with each run)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None)
     a = ap.parse_args(argv)
     out = a.out or RESULTS / f"convergence_{a.model}.jsonl"
     plates = {(b, g) for _, b, g, _ in CASES}
-    runs = [settings(b, g, c, a.model, a.front, a.thickness_cells, a.speed)
+    runs = [settings(b, g, c, a.model, a.front, a.thickness_cells, a.speed, a.flip)
             for (b, g) in sorted(plates) for c in a.cells]
     recs = run_all(runs, out, a.jobs)
     by = {(r["settings"]["beta_deg"], r["settings"]["gamma_deg"], r["settings"]["cells_per_length"]): r

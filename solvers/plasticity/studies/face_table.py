@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 LENGTH, DEPTH = 0.0381, 0.0762  # the shipped table's plate (tables/README.md)
+OLD_FLIP = 0.99  # the solver's FLIP fraction before session 10; journals of then record none
 
 
 def _grid(step, gammas=None):
@@ -48,7 +49,7 @@ def _run(beta, gamma, cells, preset, depth=DEPTH):
             cells_per_length=cells, preset=preset, threads=1)
     extra = {} if depth == DEPTH else {"depth": depth}  # journals before --depth have none
     return dict(beta=beta, gamma=gamma, cells=r.metadata["cells_per_length"], preset=preset,
-                **extra,
+                **extra, flip=r.metadata["flip"],
                 alpha=[r.alpha_x, r.alpha_z], stderr=[r.stderr_x, r.stderr_z],
                 faces=r.metadata["faces"], wall_time=r.metadata["wall_time"])
 
@@ -66,6 +67,12 @@ def run(step, journal, workers, cells, preset, gammas=None, depth=DEPTH):
     depths = {r.get("depth", DEPTH) for r in done.values()}
     if depths - {depth}:
         raise SystemExit(f"{journal} holds runs at depth {sorted(depths)} m, not {depth} m")
+    from solvers.plasticity.simulation import FLIP
+
+    flips = {r.get("flip", OLD_FLIP) for r in done.values()}
+    if flips - {FLIP}:
+        raise SystemExit(f"{journal} holds runs made with the FLIP fraction {sorted(flips)}, "
+                         f"not the solver's {FLIP}")
     todo = [c for c in _grid(step, gammas) if c not in done]
     print(f"{len(todo)} cases to run", flush=True)
     with ProcessPoolExecutor(max_workers=workers) as pool:
