@@ -146,6 +146,20 @@ def test_an_apic_share_makes_the_drag_depend_on_speed_over_time_step(drag_base):
     assert fast.alpha_x > 1.15 * drag_base.alpha_x, (fast.alpha_x, drag_base.alpha_x)
 
 
+def test_coulomb_contact_with_a_high_wall_friction_is_rough(drag_base):
+    """A wall friction above what the grains can carry (mu_w = 1 against mu_c = 0.38) makes the
+    Coulomb contact rough: at 12 cells per length the plate moving along itself gets the rough
+    contact's alpha (session 10: 0.0222 and 0.0221 N/cm^3; at 6 cells 14 % less, with FLIP 0.99
+    33 % less). A small wall friction lets the grains slip along the faces."""
+    fine = dict(SMALL, cells_per_length=12)
+    rough = rfp(0.0, 0.0, GLASS_BEADS, speed=0.2, **fine)
+    coulomb = rfp(0.0, 0.0, GLASS_BEADS, speed=0.2, contact="coulomb", mu_w=1.0, **fine)
+    assert _agree_both(coulomb, rough), (coulomb.alpha_x, coulomb.alpha_z, rough.alpha_x,
+                                         rough.alpha_z)
+    slippery = rfp(0.0, 0.0, GLASS_BEADS, speed=0.2, contact="coulomb", mu_w=0.2, **SMALL)
+    assert slippery.alpha_x < 0.7 * drag_base.alpha_x, (slippery.alpha_x, drag_base.alpha_x)
+
+
 @pytest.mark.parametrize("gamma", [np.pi / 2, 0.0])
 def test_alpha_independent_of_bed_preparation(gamma, push_down, drag_base):
     """The seed's gravity ramp and the K0 start give the same alpha: the static part is the
