@@ -56,3 +56,12 @@ def test_the_upper_face_is_the_face_with_normal_minus_sin_beta_cos_beta(tmp_path
     np.testing.assert_allclose(up, lead if upper_leads else trail, atol=1e-12)
     np.testing.assert_allclose(down, trail if upper_leads else lead, atol=1e-12)
     np.testing.assert_allclose(np.array(law.rfp(b, g)), lead + trail, atol=1e-12)
+
+
+def test_a_journal_of_another_flip_fraction_is_not_resumed(tmp_path):
+    """The FLIP fraction sets the drag (NOTES.md, session 10): a journal made before the change
+    (its rows name none: 0.99) is refused before any case runs, not topped up with new runs."""
+    journal = tmp_path / "legacy.jsonl"
+    _journal(journal)
+    with pytest.raises(SystemExit, match="FLIP fraction"):
+        face_table.run(90, journal, workers=1, cells=4, preset="quick")

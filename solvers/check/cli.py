@@ -250,7 +250,7 @@ def _journal(args, medium):
         from solvers.plasticity.simulation import FLIP
 
         # the solver's transfer sets the drag (session 10), so a journal made with another
-        # default (none recorded: 0.99) is not resumed
+        # default (none recorded: simulation.LEGACY_FLIP) is not resumed
         settings["flip"] = FLIP
     if medium in ("granular", "granular3d") and args.table:
         from rft.tables.schema import read_table

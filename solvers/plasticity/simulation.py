@@ -171,6 +171,9 @@ the drag of a plate moving along itself grew with (1 - flip) (V / dt)^2: the fix
 dependence of sessions 2-9 (NOTES.md, "Session 10"). At 1e-5 that group is small enough for
 every case measured; 1e-6 gives the same alpha."""
 
+LEGACY_FLIP = 0.99
+"""The default FLIP fraction before session 10: records that name none were made with it."""
+
 
 def _speed(velocity):
     """|velocity| of a 2- or 3-vector (np.hypot for two components, bit for bit)."""

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 
-from solvers.plasticity.simulation import CONTACT_FRONT, FLIP
+from solvers.plasticity.simulation import CONTACT_FRONT, FLIP, LEGACY_FLIP
 from solvers.plasticity.studies._runs import run_all
 
 RESULTS = Path(__file__).parent / "results"
@@ -29,7 +29,7 @@ CASES = (("pushed down", 0.0, 90.0, "alpha_z"), ("vertical dragged", 90.0, 0.0, 
 def settings(beta, gamma, cells, model, front, thickness_cells, speed, flip=None):
     s = dict(beta_deg=beta, gamma_deg=gamma, cells_per_length=cells, speed=speed,
              contact_model=model)
-    if flip is not None:  # the runs before session 10 record none: FLIP 0.99
+    if flip is not None and flip != LEGACY_FLIP:  # the runs before session 10 record none
         s["flip"] = flip
     if model == "field":
         s["contact_front"] = front

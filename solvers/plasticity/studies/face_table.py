@@ -32,7 +32,6 @@ from pathlib import Path
 import numpy as np
 
 LENGTH, DEPTH = 0.0381, 0.0762  # the shipped table's plate (tables/README.md)
-OLD_FLIP = 0.99  # the solver's FLIP fraction before session 10; journals of then record none
 
 
 def _grid(step, gammas=None):
@@ -67,9 +66,9 @@ def run(step, journal, workers, cells, preset, gammas=None, depth=DEPTH):
     depths = {r.get("depth", DEPTH) for r in done.values()}
     if depths - {depth}:
         raise SystemExit(f"{journal} holds runs at depth {sorted(depths)} m, not {depth} m")
-    from solvers.plasticity.simulation import FLIP
+    from solvers.plasticity.simulation import FLIP, LEGACY_FLIP
 
-    flips = {r.get("flip", OLD_FLIP) for r in done.values()}
+    flips = {r.get("flip", LEGACY_FLIP) for r in done.values()}
     if flips - {FLIP}:
         raise SystemExit(f"{journal} holds runs made with the FLIP fraction {sorted(flips)}, "
                          f"not the solver's {FLIP}")
