@@ -32,9 +32,9 @@ def test_rft_backends_prints_the_guidance(capsys):
 
 
 @pytest.mark.parametrize("name, quoted", [("glass_beads_lp", ("0.50", "0.68", "1.3")),
-                                          ("glass_beads_lp_grid_limit", ("0.45", "0.64", "1.3")),
+                                          ("glass_beads_lp_grid_limit", ("0.45", "0.63", "0.98")),
                                           ("glass_beads_lp_grid_limit_faces",
-                                           ("0.45", "0.64", "1.3")),
+                                           ("0.45", "0.63", "0.98")),
                                           ("glass_beads_lp_3d_4cells", ("1.05", "1.60", "4.4"))])
 def test_table_against_rft3d_ratios_quoted_are_measured(name, quoted):
     """The table's guidance quotes, for each shipped table, its force on a thin 5 cm square

@@ -515,7 +515,7 @@ class TableBackend(Backend):
         "checker. It is not rft3d: for the same glass beads, on a thin 5 cm square plate 5 cm "
         "deep, it gives 0.50 of rft3d's force pushed down flat (alpha_z(0, 90) 0.19 against "
         "0.38 N/cm^3), 0.68 pushed sideways standing and 1.3 times dragged flat (the grid "
-        "limit, plate or one-face law: 0.45, 0.64 and 1.3); the cause is "
+        "limit, plate or one-face law: 0.45, 0.63 and 0.98); the cause is "
         "not settled (plane strain against 3D, the table's grid and time-step errors, rft3d's "
         "unchecked coefficients). 3D elements as in li2013. A 3D table (psi axis, made by "
         "rft tables generate --psi-step with the 3D solver) gives the full 3D traction "
