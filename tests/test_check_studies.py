@@ -126,3 +126,59 @@ def test_direct_forces_off_the_model_show_in_chi_square_and_repeats_are_refused(
     assert chi2[0] > 10 and chi2[1] < 1e-12
     with pytest.raises(ValueError, match="distinct spacings"):
         extrapolate_case([_case_at(0.003, (1.0, 1.0)), _case_at(0.003, (1.0, 1.0))])
+
+
+PERIMETER_RUN = (Path(__file__).resolve().parents[1] / "solvers/check/studies/results"
+                 / "field_circle_16cells_flip_session10_rft_16cells_faces_cubic/results.json")
+
+
+def _circle_case(direction):
+    from solvers.check.studies.perimeter_agreement import perimeter_cases
+
+    return dict(perimeter_cases(PERIMETER_RUN))[f"circle {direction} deg"]
+
+
+def _with_rft_tractions(result, traction):
+    rft = dataclasses.replace(result.rft, elements=dict(result.rft.elements, traction=traction))
+    return dataclasses.replace(result, rft=rft)
+
+
+def test_rft_binned_onto_the_simulation_bins_is_a_length_weighted_mean():
+    from solvers.check.studies.perimeter_agreement import rft_on_bins
+
+    traction = np.array([[1.0, 0.0], [3.0, 2.0], [5.0, 4.0], [-1.0, 1.0]])
+    binned = rft_on_bins([0.5, 1.5], [1.0, 1.0], np.array([0.2, 0.7, 1.1, 1.9]),
+                         np.array([1.0, 3.0, 1.0, 1.0]), traction)
+    np.testing.assert_allclose(binned, [[2.5, 1.5], [2.0, 2.5]])
+    with pytest.raises(ValueError, match="holds no RFT element"):
+        rft_on_bins([0.5, 1.5, 2.5], [1.0] * 3, np.array([0.2, 0.3, 2.2]), np.ones(3),
+                    traction[:3])
+    with pytest.raises(ValueError, match="outside"):
+        rft_on_bins([0.5, 1.5], [1.0, 1.0], np.array([0.2, 2.1]), np.ones(2), traction[:2])
+
+
+@pytest.mark.parametrize("direction", [-90, 45])
+def test_rft_equal_to_the_simulation_misses_nothing_and_a_tangential_offset_only_tangentially(
+        direction):
+    from solvers.check.studies.perimeter_agreement import perimeter_agreement
+
+    result = _circle_case(direction)
+    per, e = result.whole.perimeter, result.rft.elements
+    s, normal = np.asarray(e["s"]), np.asarray(e["normal"])
+    lower = np.asarray(per["s"]) - 0.5 * np.asarray(per["bin_length"])
+    which = np.searchsorted(lower, s, side="right") - 1
+    bin_normal = normal[np.searchsorted(s, per["s"]).clip(0, len(s) - 1)][which]
+    simulated = np.asarray(per["traction"])[which]
+    same = perimeter_agreement(_with_rft_tractions(result, simulated))
+    for component in ("normal", "tangential"):
+        assert same[component]["resultant"] < 1e-12 and same[component]["profile"] < 1e-12
+    # the simulated resultant splits into its normal and tangential parts
+    np.testing.assert_allclose(np.add(same["normal"]["force"], same["tangential"]["force"]),
+                               per["force"], rtol=1e-9)
+    offset = 500.0  # Pa along the outline's tangent
+    tangent = np.column_stack([-bin_normal[:, 1], bin_normal[:, 0]])
+    shifted = perimeter_agreement(_with_rft_tractions(result, simulated + offset * tangent))
+    assert shifted["normal"]["profile"] < 1e-12
+    length = np.asarray(per["bin_length"])
+    expected = offset * length.sum() / np.sum(np.linalg.norm(per["traction"], axis=1) * length)
+    assert shifted["tangential"]["profile"] == pytest.approx(expected, rel=1e-9)
