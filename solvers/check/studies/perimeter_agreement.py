@@ -6,8 +6,10 @@ elements over each simulation bin (weighted by element length), resolves both on
 normal and tangent at the bin, and reports per case and component:
 
 * the resultant's miss, |F_c - F_c,RFT| / |F| for c = normal and tangential, where F_c is the
-  force of that component of the traction alone (F = F_n + F_t for both); the two add up to at
-  least the case's RFT error;
+  force of that component of the traction alone (F = F_n + F_t for both); by the triangle
+  inequality the two add up to at least the binned perimeter's RFT error, which is the case's
+  to within the small difference between the perimeter's force and the case's (0.1 points on
+  the committed runs);
 * the profile's miss, sum_bins |t_c - t_c,RFT| L / sum_bins |t| L, which local errors that
   cancel in the resultant do not hide.
 
