@@ -160,14 +160,13 @@ def test_rft_binned_onto_the_simulation_bins_is_a_length_weighted_mean():
 @pytest.mark.parametrize("direction", [-90, 45])
 def test_rft_equal_to_the_simulation_misses_nothing_and_a_tangential_offset_only_tangentially(
         direction):
-    from solvers.check.studies.perimeter_agreement import perimeter_agreement
+    from solvers.check.studies.perimeter_agreement import (bin_of, outline_frame,
+                                                           perimeter_agreement)
 
     result = _circle_case(direction)
     per, e = result.whole.perimeter, result.rft.elements
-    s, normal = np.asarray(e["s"]), np.asarray(e["normal"])
-    lower = np.asarray(per["s"]) - 0.5 * np.asarray(per["bin_length"])
-    which = np.searchsorted(lower, s, side="right") - 1
-    bin_normal = normal[np.searchsorted(s, per["s"]).clip(0, len(s) - 1)][which]
+    which = bin_of(per["s"], per["bin_length"], e["s"])
+    _, tangent = outline_frame(e["s"], e["normal"], per["s"])
     simulated = np.asarray(per["traction"])[which]
     same = perimeter_agreement(_with_rft_tractions(result, simulated))
     for component in ("normal", "tangential"):
@@ -176,8 +175,7 @@ def test_rft_equal_to_the_simulation_misses_nothing_and_a_tangential_offset_only
     np.testing.assert_allclose(np.add(same["normal"]["force"], same["tangential"]["force"]),
                                per["force"], rtol=1e-9)
     offset = 500.0  # Pa along the outline's tangent
-    tangent = np.column_stack([-bin_normal[:, 1], bin_normal[:, 0]])
-    shifted = perimeter_agreement(_with_rft_tractions(result, simulated + offset * tangent))
+    shifted = perimeter_agreement(_with_rft_tractions(result, simulated + offset * tangent[which]))
     assert shifted["normal"]["profile"] < 1e-12
     length = np.asarray(per["bin_length"])
     expected = offset * length.sum() / np.sum(np.linalg.norm(per["traction"], axis=1) * length)

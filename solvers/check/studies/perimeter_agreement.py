@@ -30,20 +30,34 @@ from solvers.check.types import case_result_from_dict
 COMPONENTS = ("normal", "tangential")
 
 
+def bin_of(bin_s, bin_length, element_s):
+    """Index of the simulation bin [s - L/2, s + L/2) holding each element centre: (n_elements,)."""
+    lower = np.asarray(bin_s) - 0.5 * np.asarray(bin_length)
+    which = np.searchsorted(lower, element_s, side="right") - 1
+    if np.any(which < 0) or np.any(np.asarray(element_s) >= lower[-1] + bin_length[-1]):
+        raise ValueError("RFT elements lie outside the simulation's perimeter bins")
+    return which
+
+
+def outline_frame(element_s, element_normal, bin_s):
+    """(normal, tangent) of the outline at each bin centre, from the RFT element there (the
+    perimeter plot of ``solvers.check.report`` resolves its bins the same way)."""
+    normal = np.asarray(element_normal)[np.searchsorted(element_s, bin_s)
+                                        .clip(0, len(element_s) - 1)]
+    return normal, np.column_stack([-normal[:, 1], normal[:, 0]])
+
+
 def rft_on_bins(bin_s, bin_length, element_s, element_length, element_traction):
     """RFT's traction averaged over each simulation bin: (n_bins, 2).
 
     Bins are [s - L/2, s + L/2) in arc length; an element belongs to the bin holding its centre.
     """
-    lower = np.asarray(bin_s) - 0.5 * np.asarray(bin_length)
-    which = np.searchsorted(lower, element_s, side="right") - 1
-    if np.any(which < 0) or np.any(element_s >= lower[-1] + bin_length[-1]):
-        raise ValueError("RFT elements lie outside the simulation's perimeter bins")
-    weight = np.bincount(which, element_length, minlength=len(lower))
+    which, n_bins = bin_of(bin_s, bin_length, element_s), len(bin_s)
+    weight = np.bincount(which, element_length, minlength=n_bins)
     if np.any(weight == 0):
         raise ValueError("a perimeter bin holds no RFT element; use fewer bins")
     summed = np.column_stack([np.bincount(which, element_length * element_traction[:, k],
-                                          minlength=len(lower)) for k in range(2)])
+                                          minlength=n_bins) for k in range(2)])
     return summed / weight[:, None]
 
 
@@ -51,8 +65,7 @@ def perimeter_agreement(result):
     """{"normal": {"resultant": r, "profile": p}, "tangential": {...}} for one case result."""
     per, e = result.whole.perimeter, result.rft.elements
     s = np.asarray(e["s"])
-    normal_at = np.asarray(e["normal"])[np.searchsorted(s, per["s"]).clip(0, len(s) - 1)]
-    tangent_at = np.column_stack([-normal_at[:, 1], normal_at[:, 0]])
+    normal_at, tangent_at = outline_frame(s, e["normal"], per["s"])
     length = np.asarray(per["bin_length"])
     simulated = np.asarray(per["traction"])
     predicted = rft_on_bins(per["s"], length, s, np.asarray(e["length_or_area"]),
@@ -92,10 +105,10 @@ def main(argv=None):
         print(path)
         for name, result in perimeter_cases(path):
             a = perimeter_agreement(result)
-            print(f"{name:18s} {100 * result.rft_error:8.1f} %   "
-                  f"{100 * a['normal']['resultant']:6.1f} % / {100 * a['tangential']['resultant']:5.1f} %"
-                  f"                  {100 * a['normal']['profile']:6.1f} % / "
-                  f"{100 * a['tangential']['profile']:5.1f} %")
+            n_res, t_res, n_pro, t_pro = (100 * a[c][m] for m in ("resultant", "profile")
+                                          for c in COMPONENTS)
+            print(f"{name:18s} {100 * result.rft_error:8.1f} %   {n_res:6.1f} % / {t_res:5.1f} %"
+                  f"                  {n_pro:6.1f} % / {t_pro:5.1f} %")
 
 
 if __name__ == "__main__":
