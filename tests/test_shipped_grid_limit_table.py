@@ -74,7 +74,11 @@ def test_the_readme_recipe_rebuilds_the_shipped_numbers(name, table, sources):
     assert "rft tables grid-limit" in section and "rft tables symmetrize" in section
     for path in json.loads(table.attrs["grid_limit_sources"]):
         assert path in section
-    rebuilt = symmetrize(grid_limit(sources))
+    # sources symmetrised first give a symmetric fit (its raw_* are the fit of their raw_*);
+    # measured sources are fitted, then symmetrised
+    symmetrised = ["symmetrized" in t.attrs for t in sources]
+    assert len(set(symmetrised)) == 1, "mixed symmetrised and measured sources"
+    rebuilt = grid_limit(sources) if symmetrised[0] else symmetrize(grid_limit(sources))
     scale = np.abs(table.alpha).max()
     for (value, error), (shipped, shipped_error) in zip(_laws(rebuilt), _laws(table),
                                                          strict=True):
@@ -111,7 +115,13 @@ def test_the_one_face_table_sums_to_the_plate_table():
     plate = read_table(ROOT / "tables" / "glass_beads_lp_grid_limit.h5")
     faces = read_table(ROOT / "tables" / "glass_beads_lp_grid_limit_faces.h5")
     total = faces.alpha + faces.extra[LOWER_ALPHA]
-    assert np.all(np.abs(total - plate.alpha) <= plate.stderr + 1e-9 * np.abs(plate.alpha).max())
+    # on the faces table's nodes (the plate table's grid may be finer)
+    i = [int(np.argmin(abs(plate.beta - b))) for b in faces.beta]
+    j = [int(np.argmin(abs(plate.gamma - g))) for g in faces.gamma]
+    np.testing.assert_allclose(plate.beta[i], faces.beta, atol=1e-12)
+    np.testing.assert_allclose(plate.gamma[j], faces.gamma, atol=1e-12)
+    alpha, stderr = plate.alpha[np.ix_(i, j)], plate.stderr[np.ix_(i, j)]
+    assert np.all(np.abs(total - alpha) <= stderr + 1e-9 * np.abs(alpha).max())
 
 
 def test_a_symmetric_body_pushed_straight_down_gets_no_sideways_force(name):

@@ -291,6 +291,16 @@ def _orientation_plot(group, medium, results, out):
     return path
 
 
+def outline_frame(element_s, element_normal, at_s):
+    """(normal, tangent), each (n, 2), of the outline at arc lengths ``at_s``: those of the RFT
+    element whose centre is the first at or after each (the perimeter plot resolves the
+    simulation's bins on them; ``solvers.check.studies.perimeter_agreement`` too). The tangent
+    is the normal turned a quarter counter-clockwise, the direction of increasing arc length."""
+    normal = np.asarray(element_normal)[np.searchsorted(element_s, at_s)
+                                        .clip(0, len(element_s) - 1)]
+    return normal, np.column_stack([-normal[:, 1], normal[:, 0]])
+
+
 def _perimeter_plot(result, out):
     """Outline with traction arrows (left) and normal/tangential traction along it (right)."""
     import matplotlib.pyplot as plt
@@ -334,18 +344,17 @@ def _perimeter_plot(result, out):
     ax.set_title(f"{result.name}: traction on the perimeter", fontsize=10)
 
     s = np.asarray(e["s"])
-    tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+    _, tangent = outline_frame(s, normal, s)
     ax2.plot(s, np.einsum("ij,ij->i", traction, normal), "-", color="tab:red",
              label="RFT, normal")
     ax2.plot(s, np.einsum("ij,ij->i", traction, tangent), "--", color="tab:red",
              label="RFT, tangential")
     if per is not None:
-        # the simulation's bins, resolved on the RFT elements' normals at the bin centres
-        k = np.searchsorted(s, np.asarray(per["s"])).clip(0, len(s) - 1)
+        bin_normal, bin_tangent = outline_frame(s, normal, np.asarray(per["s"]))
         t_sim = np.asarray(per["traction"])
-        ax2.plot(per["s"], np.einsum("ij,ij->i", t_sim, normal[k]), "o-", color="tab:blue",
+        ax2.plot(per["s"], np.einsum("ij,ij->i", t_sim, bin_normal), "o-", color="tab:blue",
                  ms=3, label="simulation, normal")
-        ax2.plot(per["s"], np.einsum("ij,ij->i", t_sim, tangent[k]), "s--", color="tab:blue",
+        ax2.plot(per["s"], np.einsum("ij,ij->i", t_sim, bin_tangent), "s--", color="tab:blue",
                  ms=3, label="simulation, tangential")
     ax2.axhline(0.0, color="0.7", lw=0.8)
     ax2.set_xlabel("arc length along the outline, counter-clockwise (m)")

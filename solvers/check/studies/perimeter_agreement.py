@@ -24,6 +24,7 @@ import argparse
 
 import numpy as np
 
+from solvers.check.report import outline_frame
 from solvers.check.studies.rescore_rft import load_results
 from solvers.check.types import case_result_from_dict
 
@@ -37,14 +38,6 @@ def bin_of(bin_s, bin_length, element_s):
     if np.any(which < 0) or np.any(np.asarray(element_s) >= lower[-1] + bin_length[-1]):
         raise ValueError("RFT elements lie outside the simulation's perimeter bins")
     return which
-
-
-def outline_frame(element_s, element_normal, bin_s):
-    """(normal, tangent) of the outline at each bin centre, from the RFT element there (the
-    perimeter plot of ``solvers.check.report`` resolves its bins the same way)."""
-    normal = np.asarray(element_normal)[np.searchsorted(element_s, bin_s)
-                                        .clip(0, len(element_s) - 1)]
-    return normal, np.column_stack([-normal[:, 1], normal[:, 0]])
 
 
 def rft_on_bins(bin_s, bin_length, element_s, element_length, element_traction):
