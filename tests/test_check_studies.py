@@ -160,8 +160,8 @@ def test_rft_binned_onto_the_simulation_bins_is_a_length_weighted_mean():
 @pytest.mark.parametrize("direction", [-90, 45])
 def test_rft_equal_to_the_simulation_misses_nothing_and_a_tangential_offset_only_tangentially(
         direction):
-    from solvers.check.studies.perimeter_agreement import (bin_of, outline_frame,
-                                                           perimeter_agreement)
+    from solvers.check.report import outline_frame
+    from solvers.check.studies.perimeter_agreement import bin_of, perimeter_agreement
 
     result = _circle_case(direction)
     per, e = result.whole.perimeter, result.rft.elements
