@@ -31,7 +31,7 @@ def test_rft_backends_prints_the_guidance(capsys):
     assert out.count("What: ") == len(SOURCES) and "PNAS 120:e2214017120" in out
 
 
-@pytest.mark.parametrize("name, quoted", [("glass_beads_lp", ("0.50", "0.68", "1.3")),
+@pytest.mark.parametrize("name, quoted", [("glass_beads_lp", ("0.49", "0.68", "1.2")),
                                           ("glass_beads_lp_grid_limit", ("0.45", "0.63", "0.98")),
                                           ("glass_beads_lp_grid_limit_faces",
                                            ("0.45", "0.63", "0.98")),

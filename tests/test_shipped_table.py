@@ -173,11 +173,12 @@ def test_a_symmetric_body_pushed_straight_down_gets_no_sideways_force():
 
 
 def test_recompute_an_entry_at_reduced_settings(table):
-    """One entry recomputed from scratch with the 'quick' preset (8 instead of 12 cells per length,
+    """One entry recomputed from scratch with the 'quick' preset (8 instead of 16 cells per length,
     travel 0.4 L), same medium, plate, speed and scheme, by the table's own case function. The
     bound, 20 % of |alpha|, is set by the convergence study: alpha is first order in dx and moves
-    by 7-9 % from 8 to 12 cells (solvers/plasticity/NOTES.md). The vertical plate moving sideways
-    is the case the study measured."""
+    by 7-9 % from 8 to 12 cells (solvers/plasticity/NOTES.md); the 8- and 16-cell production
+    tables differ by 7 % in this entry. The vertical plate moving sideways is the case the study
+    measured."""
     stored, _ = _done(table, -90, 0)
     settings = dict(table.settings, preset="quick", cells_per_length=8, travel=0.4)
     result = plasticity_case(np.radians(-90.0), 0.0, **table.medium, **settings)
