@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from solvers.plasticity import GLASS_BEADS, Bed, Material, Simulation
+from solvers.plasticity import GLASS_BEADS, Bed, Simulation
 from solvers.plasticity import kernels as K
 
 import plasticity_naive as naive

@@ -15,7 +15,7 @@ pytest.importorskip("tqdm")
 import _sweep_cases  # noqa: E402
 from _sweep_cases import logged_case, logged_case3d  # noqa: E402
 from _table_helpers import rft3d_values  # noqa: E402
-from rft.tables.schema import DONE, FAILED, PENDING, angle_grid, psi_grid, read_table  # noqa: E402
+from rft.tables.schema import FAILED, PENDING, angle_grid, psi_grid, read_table  # noqa: E402
 from rft.tables.symmetry3d import grid_plan  # noqa: E402
 from solvers.sweep import SettingsMismatch, generate, resolve_settings  # noqa: E402
 
