@@ -118,3 +118,25 @@ def test_the_cli_writes_the_limit_table(tmp_path, capsys):
     assert main(["grid-limit", *map(str, paths), "-o", str(out)]) == 0
     np.testing.assert_allclose(read_table(out).alpha, TRUTH, atol=1e-9 * ZETA)
     assert "chi-square" in capsys.readouterr().out
+
+
+def test_symmetrised_sources_give_a_symmetric_fit_without_one_source_statistics(tmp_path):
+    """The fit of symmetrised tables is symmetric (mirror pairs at gamma = +-90 deg exact,
+    alpha_x(0, +-90) = 0) and says so; a source's own symmetry statistics and copied-case
+    record do not describe the fit and are not carried over. A mix of symmetrised and measured
+    sources is refused: the fit's symmetry would be undefined."""
+    from rft.tables.symmetry import symmetrize
+
+    measured = [read_table(p) for p in _first_order(tmp_path, noise=0.02, seed=3)]
+    sources = [symmetrize(replace(t, attrs=dict(t.attrs, reused_cases="{}"))) for t in measured]
+    assert all("symmetry_max_asymmetry" in s.attrs for s in sources)
+    fit = grid_limit(sources)
+    assert "symmetrized" in fit.attrs and "before the fit" in fit.attrs["symmetrized"]
+    assert not any(k.startswith("symmetry_") or k == "reused_cases" for k in fit.attrs)
+    zero = int(np.argmin(abs(fit.beta)))
+    for j in (0, fit.gamma.size - 1):
+        np.testing.assert_array_equal(fit.alpha[::-1, j, 1], fit.alpha[:, j, 1])
+        np.testing.assert_array_equal(fit.alpha[::-1, j, 0], -fit.alpha[:, j, 0])
+        assert fit.alpha[zero, j, 0] == 0.0
+    with pytest.raises(TableError, match="mix symmetrised and measured"):
+        grid_limit([sources[0], measured[1], sources[2]])

@@ -110,7 +110,7 @@ def grid_limit(tables) -> RFPTable:
         (a zero error is taken as 1e-12 of the scale of alpha: the exact zeros of a symmetrised
         table stay zero). ``settings`` are the tables' with ``cells_per_length`` None and
         ``grid_limit_cells_per_length`` the list used; ``attrs`` record the sources and the
-        model; ``extra`` holds ``grid_limit_chi2`` (nb, ng, 2), the fit's chi-square per entry
+        model (and, for symmetrised sources, that the fit is symmetric); ``extra`` holds ``grid_limit_chi2`` (nb, ng, 2), the fit's chi-square per entry
         (NaN for two tables: a line through two points has none), and ``grid_limit_slope``
         (nb, ng, 2) in N/m^3 per m of spacing.
 
@@ -118,12 +118,17 @@ def grid_limit(tables) -> RFPTable:
     ------
     TableError
         Fewer than two tables, tables that differ in more than resolution, repeated spacings,
-        or 3D tables.
+        a mix of symmetrised and measured tables, or 3D tables.
     """
     tables = [t if isinstance(t, RFPTable) else read_table(t) for t in tables]
     if len(tables) < 2:
         raise TableError(f"grid_limit needs tables at two or more resolutions, got {len(tables)}")
     _check_alike(tables)
+    symmetrised = ["symmetrized" in t.attrs for t in tables]
+    if len(set(symmetrised)) > 1:
+        raise TableError("grid_limit: the tables mix symmetrised and measured ones "
+                         f"(symmetrised: {symmetrised}); symmetrise all of them or none")
+    symmetrised = symmetrised[0]
     h = np.array([grid_spacing(t) for t in tables])
     if len(np.unique(h)) != len(h):
         raise TableError(f"grid_limit needs distinct grid spacings, got {h.tolist()} m")
@@ -139,9 +144,15 @@ def grid_limit(tables) -> RFPTable:
     cells = [t.settings["cells_per_length"] for t in tables]
     settings = dict(tables[0].settings, cells_per_length=None, grid_limit_cells_per_length=cells)
     now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    # the settings attributes are written afresh from ``settings`` (schema.save_table)
+    # the settings attributes are written afresh from ``settings`` (schema.save_table); what
+    # describes one source file alone (its symmetry statistics, cases copied into it) is dropped
     attrs = {k: v for k, v in tables[0].attrs.items()
-             if k != "settings" and not k.startswith("solver.")}
+             if k not in ("settings", "reused_cases")
+             and not k.startswith(("solver.", "symmetry_"))}
+    if symmetrised:
+        attrs["symmetrized"] = ("every source was symmetrised (rft.tables.symmetry) before the "
+                                "fit, so the fit is symmetric; raw_* are the fit of the sources' "
+                                "raw_*")
     attrs.update(grid_limit=(f"{now}: alpha = alpha_0 + b h fitted per entry by weighted least "
                              "squares (rft.tables.grid_limit), alpha_0 stored"),
                  grid_limit_sources=json.dumps([str(t.path) for t in tables]),
