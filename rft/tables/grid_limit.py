@@ -110,9 +110,10 @@ def grid_limit(tables) -> RFPTable:
         (a zero error is taken as 1e-12 of the scale of alpha: the exact zeros of a symmetrised
         table stay zero). ``settings`` are the tables' with ``cells_per_length`` None and
         ``grid_limit_cells_per_length`` the list used; ``attrs`` record the sources and the
-        model (and, for symmetrised sources, that the fit is symmetric); ``extra`` holds ``grid_limit_chi2`` (nb, ng, 2), the fit's chi-square per entry
-        (NaN for two tables: a line through two points has none), and ``grid_limit_slope``
-        (nb, ng, 2) in N/m^3 per m of spacing.
+        model (and, for symmetrised sources, that the fit is symmetric); ``extra`` holds
+        ``grid_limit_chi2`` (nb, ng, 2), the fit's chi-square per entry (NaN for two tables: a
+        line through two points has none), and ``grid_limit_slope`` (nb, ng, 2) in N/m^3 per m
+        of spacing.
 
     Raises
     ------

@@ -986,7 +986,6 @@ def read_table(path, *, validate: bool = True, require_complete: bool = False) -
     TableError
         Anything else wrong, with every problem named.
     """
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"RFP table {path} does not exist")
