@@ -1,5 +1,5 @@
-"""The shipped 3D glass-bead table (tables/glass_beads_lp_3d_4cells.h5) against its README, the
-symmetries it was swept with, and what it gives a square plate."""
+"""The shipped 3D glass-bead tables (tables/glass_beads_lp_3d_*.h5) against their README
+sections, the symmetries they were swept with, and what they give a square plate."""
 
 from __future__ import annotations
 
@@ -16,36 +16,46 @@ from solvers.sweep.cases import plasticity_case3d
 
 from test_shipped_table import readme_command_differences, readme_section_of
 
-NAME = "glass_beads_lp_3d_4cells"
-TABLE = Path(__file__).resolve().parents[1] / "tables" / f"{NAME}.h5"
+TABLES = Path(__file__).resolve().parents[1] / "tables"
+SHIPPED_3D = ["glass_beads_lp_3d_4cells"]
+
+
+def test_every_shipped_3d_table_is_tested_here():
+    names = sorted(p.stem for p in TABLES.glob("glass_beads_lp_3d_*.h5"))
+    assert names == sorted(SHIPPED_3D)
+
+
+@pytest.fixture(scope="module", params=SHIPPED_3D)
+def name(request):
+    return request.param
 
 
 @pytest.fixture(scope="module")
-def table():
-    return read_table(TABLE)
+def table(name):
+    return read_table(TABLES / f"{name}.h5")
 
 
 @pytest.fixture(scope="module")
-def readme_section():
-    return readme_section_of(TABLE.name)
+def readme_section(name):
+    return readme_section_of(f"{name}.h5")
 
 
-def test_found_by_name_complete_with_a_psi_axis(table):
+def test_found_by_name_complete_with_a_psi_axis(name, table):
     import rft
 
-    backend = rft.get_backend("table", name=NAME)
+    backend = rft.get_backend("table", name=name)
     assert backend.is3d
     np.testing.assert_allclose(np.degrees(table.psi), [0.0, 45.0, 90.0], atol=1e-9)
     assert np.all(table.status == DONE)
     assert np.all(np.isfinite(table.alpha)) and np.all(table.stderr >= 0)
 
 
-def test_the_readme_command_resumes_this_file(table, readme_section):
+def test_the_readme_command_resumes_this_file(name, table, readme_section):
     """The README's command, rerun today, finds no setting that differs from the file's record
     (so it resumes it, every case done); the README names the commit that made it."""
     out, differences = readme_command_differences(table, readme_section, plasticity_case3d,
                                                   psi_axis=True)
-    assert out.name == TABLE.name
+    assert out.name == f"{name}.h5"
     assert differences == []
     assert table.attrs["git_commit"][:7] in readme_section
 
@@ -88,7 +98,7 @@ def test_the_stored_cases_obey_the_symmetries_of_the_sweep(table):
                                            **close)
 
 
-def test_a_square_plate_pushed_down_gets_no_sideways_force_and_turns_its_force_with_it():
+def test_a_square_plate_pushed_down_gets_no_sideways_force_and_turns_its_force_with_it(name):
     """The issue's 5 cm square plate 5 cm deep, pushed down (no sideways force) and dragged
     obliquely after a turn of 30 deg about z (the force turns with it)."""
     import trimesh
@@ -97,7 +107,7 @@ def test_a_square_plate_pushed_down_gets_no_sideways_force_and_turns_its_force_w
     from rft.pose import rotation_about
 
     plate = rft.Body(trimesh.creation.box(extents=(0.05, 0.05, 0.002)))
-    law = rft.get_backend("table", name=NAME)
+    law = rft.get_backend("table", name=name)
     down = rft.wrench(plate, law, position=(0.0, 0.0, -0.05), velocity=(0.0, 0.0, -0.01)).force
     assert down[2] > 0 and np.abs(down[:2]).max() < 1e-12 * down[2]
     oblique = np.array([0.01, 0.0, -0.004])

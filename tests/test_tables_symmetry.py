@@ -136,7 +136,7 @@ def _index(axis, deg):
 def test_an_asymmetric_table_becomes_exactly_symmetric(tables):
     raw_path, sym_path, raw = tables
     t = read_table(sym_path)  # valid on reading
-    b, g = np.round(np.degrees(t.beta)), np.round(np.degrees(t.gamma))
+    g = np.round(np.degrees(t.gamma))
     x, z = t.alpha[..., 0], t.alpha[..., 1]
     # half-turn: beta = -90 and 90 are one plate (to the bit)
     assert np.array_equal(t.alpha[0], t.alpha[-1]) and np.array_equal(t.stderr[0], t.stderr[-1])

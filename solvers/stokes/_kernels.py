@@ -105,7 +105,6 @@ def _self_element_integral(out, c, v0, v1, v2, eps, gauss_x, gauss_w):
         by = vb[1] - c[1]
         bz = vb[2] - c[2]
         la = np.sqrt(ax * ax + ay * ay + az * az)
-        lb = np.sqrt(bx * bx + by * by + bz * bz)
         e1x = ax / la
         e1y = ay / la
         e1z = az / la
