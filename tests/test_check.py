@@ -330,6 +330,46 @@ def test_rescore_rft_keeps_simulations_and_changes_rft(tmp_path, li2013):
     assert again.rft_error == pytest.approx(1.0)
 
 
+def test_rft_against_the_parts_alone(tmp_path, li2013):
+    """|F_parts - F_RFT| / |F_parts|: zero where the parts alone are RFT's own parts, one where
+    RFT doubles (zeta doubled); the summary and the report carry it."""
+    from solvers.check.report import write_report
+    from solvers.check.studies.rescore_rft import rescore
+
+    result = _rft_only_result(cases.plane_v(135.0, 30.0), li2013)
+    assert result.rft_parts_error < 1e-12
+    write_report({"V 135 deg": {"granular": [result]}}, tmp_path, plots=False)
+    sections, _ = rescore(tmp_path / "results.json", rft.get_backend("li2013", zeta=2 * ZETA))
+    again = sections["V 135 deg"]["granular"][0]
+    assert again.rft_parts_error == pytest.approx(1.0)
+    assert summarise([again])["rft_parts_error_all_leading"] == pytest.approx(1.0)
+    write_report(sections, tmp_path / "again", plots=False)
+    assert "| V 135 deg | granular | 100.0 % / 100.0 % |" in (tmp_path / "again" /
+                                                             "report.md").read_text()
+
+
+def test_rescore_rft_of_a_3d_run(tmp_path, li2013):
+    """A 3D V run (3D RFT standing in for the solver) rescored with zeta doubled: the direct
+    forces are kept, the rebuilt V's RFT force doubles."""
+    from solvers.check.media import GranularMedium3D
+    from solvers.check.report import write_report
+    from solvers.check.studies.rescore_rft import rescore
+    from solvers.check.viscous import mesh_rft
+
+    def stand_in(meshes, motion):
+        forces = mesh_rft(meshes, Motion(np.zeros(3), motion.velocity), li2013).part_forces
+        return forces, np.zeros_like(forces), motion.position
+
+    medium = GranularMedium3D(solver=stand_in, backend=li2013, name="granular3d")
+    result = check_case(cases.v_3d(135.0, 45.0, n=2, depth=0.5, speed=0.2), medium)
+    write_report({"V 135 deg": {"granular3d": [result]}}, tmp_path, plots=False)
+    sections, _ = rescore(tmp_path / "results.json", rft.get_backend("li2013", zeta=2 * ZETA))
+    again = sections["V 135 deg"]["granular3d"][0]
+    np.testing.assert_allclose(again.force, result.force)
+    np.testing.assert_allclose(again.rft.force, 2 * result.rft.force, rtol=1e-12)
+    assert result.rft_parts_error < 1e-9 and again.rft_parts_error == pytest.approx(1.0)
+
+
 def test_speed_extrapolation_combines_two_runs():
     """F0 = 2 F(V/2) - F(V), with a stand-in for the MPM run."""
     from solvers.check.types import SimulatedForces

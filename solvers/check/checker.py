@@ -129,9 +129,9 @@ def summarise(results) -> dict:
     Returns
     -------
     dict
-        ``cases``, ``cases_all_leading``, ``superposition_error`` and ``rft_error``
-        (means over all cases), ``..._all_leading`` (means over leading cases only),
-        ``max_superposition_error``.
+        ``cases``, ``cases_all_leading``, ``superposition_error``, ``rft_error`` and
+        ``rft_parts_error`` (RFT against the parts alone) (means over all cases),
+        ``..._all_leading`` (means over leading cases only), ``max_superposition_error``.
     """
     lead = [r for r in results if r.all_leading]
     sup = [r.superposition_error for r in results if r.alone]
@@ -143,4 +143,6 @@ def summarise(results) -> dict:
         "max_superposition_error": max(sup) if sup else None,
         "rft_error": _mean([r.rft_error for r in results]),
         "rft_error_all_leading": _mean([r.rft_error for r in lead]),
+        "rft_parts_error": _mean([r.rft_parts_error for r in results]),
+        "rft_parts_error_all_leading": _mean([r.rft_parts_error for r in lead]),
     }

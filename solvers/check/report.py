@@ -156,6 +156,7 @@ def _markdown(title, notes, sections, summaries, pictures, extra) -> str:
         seed_text = ", ".join(f"{k} {_pct(v)}" for k, v in seed.items())
         lines.append(f"| {group} | " + " | ".join(cells) + f" | {seed_text} |")
     lines.append("")
+    lines += _parts_alone_table(summaries, columns)
     lines += _alignment_table(sections)
     for group, media in sections.items():
         for medium, results in media.items():
@@ -167,6 +168,20 @@ def _markdown(title, notes, sections, summaries, pictures, extra) -> str:
         lines += [f"![{p.stem}]({p.name})" for p in pictures]
         lines.append("")
     return "\n".join(lines)
+
+
+def _parts_alone_table(summaries, columns):
+    """RFT against the parts simulated alone, |F_parts - F_RFT| / |F_parts|: the local law's
+    own miss, apart from the parts' interaction (which the superposition error measures)."""
+    rows = [f"| {group} | {medium} | {_pct(s['rft_parts_error'])} / "
+            f"{_pct(s['rft_parts_error_all_leading'])} |"
+            for group, media in summaries.items() for medium in columns
+            if (s := media.get(medium)) is not None and s.get("rft_parts_error") is not None]
+    if not rows:
+        return []
+    return ["RFT against the parts alone, |F_parts - F_RFT| / |F_parts|: the local law's own "
+            "miss, apart from the parts' interaction.", "",
+            "| case | medium | RFT vs parts alone (all / leading) |", "|---|---|---|", *rows, ""]
 
 
 def _media_columns(summaries):
@@ -205,15 +220,15 @@ def _alignment_table(sections):
 
 def _case_table(group, medium, results):
     lines = [f"### {group}, {medium}", "",
-             "| case | leading | F | F_parts | F_RFT | superposition | RFT |",
-             "|---|---|---|---|---|---|---|"]
+             "| case | leading | F | F_parts | F_RFT | superposition | RFT | RFT vs parts alone |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in results:
         vec = lambda f: "(" + ", ".join(f"{x:.4g}" for x in f) + ")"  # noqa: E731
         rft_force = "" if r.rft is None else vec(r.rft.force)
         sup = _pct(r.superposition_error) if r.alone else ""
         lines.append(f"| {r.name} | {'yes' if r.all_leading else 'no'} | {vec(r.force)} | "
                      f"{vec(r.force_parts) if r.alone else ''} | {rft_force} | {sup} | "
-                     f"{_pct(r.rft_error)} |")
+                     f"{_pct(r.rft_error)} | {_pct(r.rft_parts_error)} |")
     unit = "N/m (per metre of thickness)" if results and results[0].motion.dimension == 2 else "N"
     return lines + ["", f"Forces in {unit}.", ""]
 

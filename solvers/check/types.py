@@ -199,6 +199,14 @@ class CaseResult:
         """``|F - F_RFT| / |F|`` (None without an RFT prediction)."""
         return None if self.rft is None else relative_error(self.rft.force, self.force)
 
+    @property
+    def rft_parts_error(self) -> float | None:
+        """``|F_parts - F_RFT| / |F_parts|``: RFT against the parts simulated alone, the local
+        law's own miss without the parts' interaction (None without RFT or parts alone)."""
+        if self.rft is None or not self.alone:
+            return None
+        return relative_error(self.rft.force, self.force_parts)
+
     def as_dict(self, elements: bool | None = None) -> dict:
         """Every number of the case, JSON-ready.
 
@@ -228,6 +236,7 @@ class CaseResult:
         if self.rft is not None:
             out.update({
                 "rft_force": self.rft.force.tolist(), "rft_error": self.rft_error,
+                "rft_parts_error": self.rft_parts_error,
                 "rft_part_forces": self.rft.part_forces.tolist(),
                 "shadowed_fraction": self.rft.shadowed_fraction.tolist(),
                 "rft_meta": _jsonable(self.rft.meta),

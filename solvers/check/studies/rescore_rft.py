@@ -1,5 +1,8 @@
 """Re-evaluate the granular RFT predictions of a checker run with another RFP table.
 
+Plane-strain runs (medium ``granular``) take a plane-strain table; 3D runs (``granular3d``, the
+seed's 3D V) a 3D one.
+
 The direct simulations (the expensive part) are kept; only ``F_RFT`` changes, evaluated at the
 same poses (each case's mean position over its averaging window). Use it to see how the RFT
 error depends on the table's resolution without rerunning the MPM.
@@ -18,14 +21,19 @@ import argparse
 import json
 
 from solvers.check import cases
+from solvers.check.media import GranularMedium3D
 from solvers.check.report import write_report
 from solvers.check.strip import plane_strain_rft
 from solvers.check.types import case_result_from_dict
 
 
 def rebuild_case(parameters):
-    """The plane-strain checker case a result was made from (from its parameters)."""
+    """The checker case a result was made from (from its parameters): plane strain, or the
+    3D V (whose parameters name its alignment)."""
     p = parameters
+    if p["shape"] == "V" and "alignment" in p:
+        return cases.v_3d(p["v_angle_deg"], p["phi_deg"], p["alignment"], n=p["n"],
+                          side=p["side_m"], depth=p["depth_m"])
     if p["shape"] == "circle":
         return cases.circle(p["radius_m"], p["depth_m"], p["direction_deg"])
     if p["shape"] == "diamond":
@@ -64,10 +72,12 @@ def load_results(path):
 
 def rft_at_pose(result, backend):
     """The RFT prediction of ``backend`` for a granular case result, at the pose its direct
-    simulation averaged over (the case rebuilt from its parameters)."""
+    simulation averaged over (the case rebuilt from its parameters; its own velocity)."""
     case = rebuild_case(result.parameters)
-    return plane_strain_rft([q.geometry for q in case.parts],
-                            case.motion.moved_to(result.whole.position), backend)
+    motion = result.motion.moved_to(result.whole.position)
+    if motion.dimension == 3:
+        return GranularMedium3D(backend=backend).rft_prediction(case.parts, motion)
+    return plane_strain_rft([q.geometry for q in case.parts], motion, backend)
 
 
 def rescore(results_file, backend):
@@ -77,7 +87,7 @@ def rescore(results_file, backend):
     for group, by_medium in data["sections"].items():
         for medium, rows in by_medium.items():
             results = [case_result_from_dict(r) for r in rows]
-            if medium == "granular":
+            if medium in ("granular", "granular3d"):
                 for r in results:
                     r.rft = rft_at_pose(r, backend)
             sections.setdefault(group, {})[medium] = results
