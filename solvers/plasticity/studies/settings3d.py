@@ -25,7 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-LENGTH = 0.0381
+from ._runs import TABLE_PLATE
+
+LENGTH = TABLE_PLATE["length"]
 KEYS = {"ppc": int, "flip": float, "d": float}
 
 
