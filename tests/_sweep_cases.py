@@ -85,3 +85,25 @@ def logged_case3d(beta, gamma, psi, *, mu_c, rho_c, g, delay=0.0, y_noise=0.0):
     result = rft3d_case(beta, gamma, psi, mu_c=mu_c, rho_c=rho_c, g=g, delay=delay)
     ax, ay, az = result["alpha"]
     return {"alpha": (ax, ay + y_noise, az), "stderr": (1.0, 2.0, 3.0)}
+
+
+SAVES: list = []  # (checkpoint, checkpoint_every) given to checkpointed_case3d in this process
+
+
+def checkpointed_case3d(beta, gamma, psi, *, mu_c, rho_c, g, checkpoint=None,
+                        checkpoint_every=None):
+    """logged_case3d that takes the job's checkpoint file, writes it as a long case would,
+    and deletes it when it finishes; it fails at FAILING3D, leaving its file behind."""
+    from pathlib import Path
+
+    SAVES.append((checkpoint, checkpoint_every))
+    if checkpoint is not None:
+        Path(checkpoint).parent.mkdir(parents=True, exist_ok=True)
+        Path(checkpoint).write_text("saved")
+    result = logged_case3d(beta, gamma, psi, mu_c=mu_c, rho_c=rho_c, g=g)
+    if checkpoint is not None:
+        Path(checkpoint).unlink()
+    return result
+
+
+checkpointed_case3d.checkpoints = True

@@ -229,3 +229,44 @@ def test_the_command_line_makes_a_3d_table(tmp_path):
     assert t.shape == (5, 5, 3) and t.attrs["case_function"] == \
         "solvers.sweep.synthetic:rft3d_case"
     assert main(argv) == 0  # resumes: nothing to do
+
+
+def test_the_job_gives_each_case_its_own_checkpoint_file(tmp_path):
+    """A case function that takes checkpoints (``checkpoints = True``) gets a file of its own
+    case in ``out.checkpoints/`` and the job's interval, which are not table settings; the
+    folder goes when its cases have deleted their files, and stays with a failed case's."""
+    from _sweep_cases import SAVES, checkpointed_case3d
+    from solvers.sweep.job import checkpoint_folder, checkpoint_path
+
+    SAVES.clear()
+    out = tmp_path / "t.h5"
+    job = {**JOB, "beta_step": 90.0, "gamma_step": 90.0, "psi_step": 90.0,
+           "case_function": checkpointed_case3d}
+    _sweep_cases.FAILING3D.add((90, 0, 0))
+    report = generate(out, **job, checkpoint_every=120.0)
+    assert report.failed > 0
+    t = read_table(out)
+    computed = grid_plan(t.beta, t.gamma, t.psi).computed
+    assert sorted(SAVES) == sorted((str(checkpoint_path(out, c)), 120.0) for c in computed)
+    assert checkpoint_folder(out) == tmp_path / "t.h5.checkpoints"
+    left = [p.name for p in checkpoint_folder(out).iterdir()]
+    assert left == ["case-2-1-0.pickle"]  # beta = 90, gamma = 0, psi = 0 deg failed
+    assert read_table(out).settings == {}
+    _sweep_cases.FAILING3D.clear()
+    (checkpoint_folder(out) / left[0]).unlink()
+    assert generate(out, **job, retry_failed=True).complete
+    assert not checkpoint_folder(out).exists()
+    SAVES.clear()
+    assert generate(tmp_path / "u.h5", **job, checkpoint_every=None).complete
+    assert SAVES and set(SAVES) == {(None, None)}
+    with pytest.raises(ValueError, match="checkpoint_every must be >= 0"):
+        generate(tmp_path / "v.h5", **job, checkpoint_every=-1.0)
+
+
+def test_checkpoint_keys_are_not_table_settings():
+    from solvers.sweep.cases import plasticity_case3d
+
+    with pytest.raises(TypeError, match="checkpoint: not a table setting"):
+        resolve_settings(plasticity_case3d, {"checkpoint": "x.pickle"})
+    settings = resolve_settings(plasticity_case3d, {})
+    assert "checkpoint" not in settings and "checkpoint_every" not in settings

@@ -21,6 +21,7 @@ extrapolation.
 
 import time
 
+import numba
 import numpy as np
 
 from .errors import InputError
@@ -30,6 +31,7 @@ from .stats import batch_means
 from .shapes3d import Plate3D, rotation_xz, rotation_z
 from .simulation import CONTACT_FRONT, FLIP
 from .simulation3d import Bed3D, Intruder3D, Simulation3D
+from .checkpoint import Checkpoint
 
 SLAB_CELLS = 2
 """Cells across a slab bed for a plate spanning it (plane strain): any number gives the same
@@ -41,7 +43,8 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, psi=0
           speed=None, travel=None, preset="production", contact="rough", mu_w=0.0, ppc=2,
           gravity=9.81, window_start=0.4, n_batches=10, threads=None, flip=FLIP, cfl=0.3,
           start="geostatic", contact_front=CONTACT_FRONT, elastic_strain=0.004,
-          slab_cells=SLAB_CELLS, return_simulation=False):
+          slab_cells=SLAB_CELLS, return_simulation=False, checkpoint=None,
+          checkpoint_every=600.0):
     """alpha(beta, gamma) of a zero-thickness rectangular plate, 3D solver.
 
     Parameters
@@ -59,6 +62,13 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, psi=0
         Out-of-plane angle (rad), in [-pi/2, pi/2]: the plate turned about the vertical.
     Others as :func:`~solvers.plasticity.rfp` (``preset`` sets cells_per_length, speed and
     travel).
+    checkpoint : str or path-like, optional
+        A file to save the running case to every ``checkpoint_every`` seconds of wall time
+        (:class:`~solvers.plasticity.checkpoint.Checkpoint`). If it holds a save of this same
+        case by this same code, the case goes on from there, and ends with the numbers it would
+        have given without the stop; the file is deleted when the case finishes.
+        ``metadata["resumed_after"]`` is the wall time (s) the case had taken at that save (0:
+        it started afresh; None: no checkpoint), ``metadata["wall_time"]`` the whole case's.
 
     Returns
     -------
@@ -99,13 +109,25 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, psi=0
                        rotation=rotation_z(psi) @ rotation_xz(np.arctan2(tangent[1], tangent[0])),
                        velocity=(speed * direction[0], 0.0, speed * direction[1]),
                        contact=contact, mu_w=mu_w, name="plate")
+    case = dict(beta=float(beta), gamma=float(gamma), material=material, length=length,
+                depth=depth, width=width, psi=float(psi), cells_per_length=cells_per_length,
+                speed=speed, travel=travel, contact=contact, mu_w=mu_w, ppc=ppc,
+                gravity=gravity, flip=flip, cfl=cfl, start=start, contact_front=contact_front,
+                elastic_strain=elastic_strain, slab_cells=slab_cells,
+                threads=numba.config.NUMBA_NUM_THREADS if threads is None else int(threads))
     t0 = time.perf_counter()
-    sim = Simulation3D(bed, material, [plate], gravity=gravity, threads=threads, flip=flip,
-                       cfl=cfl, start=start, contact_front=contact_front,
-                       elastic_strain=elastic_strain)
-    sim.settle()
-    sim.run(D / speed + 0.5 * plate.ramp_time, record_every=10)
-    wall = time.perf_counter() - t0
+    saver = None if checkpoint is None else Checkpoint(checkpoint, every=checkpoint_every,
+                                                       key=case)
+    sim = None if saver is None else saver.load()
+    if sim is None:
+        sim = Simulation3D(bed, material, [plate], gravity=gravity, threads=threads, flip=flip,
+                           cfl=cfl, start=start, contact_front=contact_front,
+                           elastic_strain=elastic_strain)
+    plate = sim.intruders[0]  # a resumed simulation's own (its ramp time was set there)
+    if sim.motion_time is None:
+        sim.settle(on_step=saver, resume=True)
+    sim.run(D / speed + 0.5 * plate.ramp_time, record_every=10, on_step=saver, resume=True)
+    wall = time.perf_counter() - t0 if saver is None else saver.wall_time()
     mx, mz, sx, sz, moved, ax, az, sel = alpha_from_history(sim, (x0, z0), height, area, D,
                                                             window_start, n_batches, r_sign)
     t, f, pos = sim.force_history()
@@ -119,9 +141,12 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, psi=0
                 material=dict(mu_c=m.mu_c, rho_c=m.rho_c, E=m.E, nu=m.nu), gravity=gravity,
                 window_start=window_start, n_batches=n_batches, flip=sim.flip, cfl=cfl,
                 start=start, contact_front=contact_front, elastic_strain=elastic_strain,
-                held_points=sim.held_points, solver="3d")
+                held_points=sim.held_points, solver="3d",
+                resumed_after=None if saver is None else saver.elapsed)
     res = RFPResult(beta=float(beta), gamma=float(gamma), alpha_x=float(mx), alpha_z=float(mz),
                     stderr_x=float(sx), stderr_z=float(sz),
                     window=(float(moved[sel][0]), float(moved[sel][-1])),
                     history=dict(travel=moved, alpha_x=ax, alpha_z=az), metadata=meta)
+    if saver is not None:
+        saver.remove()
     return (res, sim) if return_simulation else res

@@ -348,6 +348,7 @@ class Simulation:
         self.rest_force = np.zeros_like(self.part_force)
         self._static_force = None  # Simulation.static_force, computed on first use
         self._hist_t, self._hist_f, self._hist_pos = [], [], []
+        self._loop = None  # a settle() or run() in progress (Simulation._pending_loop)
         self.v_limit = (10.0 * np.sqrt(2.0 * max(self.g, 1e-12) * self.nz * self.bed.dx)
                         + 10.0 * self._vmax)
 
@@ -558,7 +559,8 @@ class Simulation:
     def _steps_for(self, duration):
         return max(1, int(np.ceil(duration / self.dt)))
 
-    def settle(self, duration=None, damping_rate=None, rest_fraction=0.25):
+    def settle(self, duration=None, damping_rate=None, rest_fraction=0.25, *, on_step=None,
+               resume=False):
         """Damped settling with the intruders at rest; records the rest force.
 
         Parameters
@@ -573,20 +575,34 @@ class Simulation:
             The mean force over this last fraction of the settling is the measured at-rest
             force (``rest_force``; :meth:`force_history` subtracts it on request, and the
             buoyancy by default).
+        on_step : callable, optional
+            Called as ``on_step(sim)`` after every step, with the settling's own progress on the
+            simulation (a :class:`~solvers.plasticity.checkpoint.Checkpoint` saves it there).
+        resume : bool
+            Go on with a settling that stopped part-way (a simulation loaded from a checkpoint)
+            instead of starting one; with none part-way, start one.
         """
-        c = self.material.p_wave_speed
-        H = self.bed.height
-        duration = 20.0 * H / c if duration is None else duration
-        self.damping_rate = c / H if damping_rate is None else damping_rate
-        n = self._steps_for(duration)
-        n_rest = max(1, int(rest_fraction * n))
-        acc = np.zeros_like(self.rest_force)
-        for s in range(n):
+        loop = self._pending_loop("settle", resume)
+        if loop is None:
+            c = self.material.p_wave_speed
+            H = self.bed.height
+            duration = 20.0 * H / c if duration is None else duration
+            self.damping_rate = c / H if damping_rate is None else damping_rate
+            n = self._steps_for(duration)
+            loop = self._loop = dict(kind="settle", n=n, done=0,
+                                     n_rest=max(1, int(rest_fraction * n)),
+                                     acc=np.zeros_like(self.rest_force))
+        n, n_rest, acc = loop["n"], loop["n_rest"], loop["acc"]
+        for s in range(loop["done"], n):
             if self.start == "ramp":
                 self.gravity_scale = min(1.0, 2.0 * s / n)
             self.step()
             if s >= n - n_rest:
                 acc += self.part_force
+            loop["done"] = s + 1
+            if on_step is not None:
+                on_step(self)
+        self._loop = None
         self.gravity_scale = 1.0
         self.damping_rate = 0.0
         self.rest_force = acc / n_rest
@@ -596,28 +612,54 @@ class Simulation:
         if self.motion_time is None:
             self.motion_time = self.time
 
-    def run(self, duration, record_every=10, callback=None):
+    def run(self, duration, record_every=10, callback=None, *, on_step=None, resume=False):
         """Move the intruders for ``duration`` seconds, recording the force every few steps.
 
         The force recorded is the mean over each ``record_every`` steps (no aliasing of the
-        step-scale noise). ``callback(sim)`` is called after each record.
+        step-scale noise). ``callback(sim)`` is called after each record; ``on_step`` and
+        ``resume`` as in :meth:`settle` (a resumed run must ask for the same number of steps).
         """
-        self.start_motion()
-        n = self._steps_for(duration)
-        acc = np.zeros_like(self.part_force)
-        count = 0
-        for s in range(n):
+        loop = self._pending_loop("run", resume, self._steps_for(duration), record_every)
+        if loop is None:
+            self.start_motion()
+            loop = self._loop = dict(kind="run", n=self._steps_for(duration), done=0,
+                                     record_every=record_every, count=0,
+                                     acc=np.zeros_like(self.part_force))
+        n, acc = loop["n"], loop["acc"]
+        for s in range(loop["done"], n):
             self.step()
             acc += self.part_force
-            count += 1
-            if count == record_every or s == n - 1:
+            loop["count"] += 1
+            if loop["count"] == record_every or s == n - 1:
                 self._hist_t.append(self.time - self.motion_time)
-                self._hist_f.append(acc / count)
+                self._hist_f.append(acc / loop["count"])
                 self._hist_pos.append(self.int_pos.copy())
                 acc[:] = 0.0
-                count = 0
+                loop["count"] = 0
                 if callback is not None:
                     callback(self)
+            loop["done"] = s + 1
+            if on_step is not None:
+                on_step(self)
+        self._loop = None
+
+    def _pending_loop(self, kind, resume, n=None, record_every=None):
+        """The progress of a ``kind`` loop stopped part-way, to go on with (``resume``), or None
+        to start one. The progress lives on the simulation (``_loop``), so that a checkpoint
+        saved between two steps holds all of it."""
+        loop = self._loop
+        if not resume or loop is None:
+            return None
+        if loop["kind"] != kind:
+            raise InputError(f"cannot resume a {kind}: the simulation stopped part-way through a "
+                             f"{loop['kind']} ({loop['done']} of {loop['n']} steps); resume that")
+        asked = {"steps": n, "record_every": record_every}
+        stored = {"steps": loop["n"], "record_every": loop.get("record_every")}
+        differ = [f"{k} {asked[k]} (stopped at {stored[k]})" for k in asked
+                  if asked[k] is not None and asked[k] != stored[k]]
+        if differ:
+            raise InputError(f"cannot resume the {kind} with other settings: {', '.join(differ)}")
+        return loop
 
     def static_force(self):
         """(n_parts, 2) float: the force of a geostatic bed on each part at rest, its buoyancy.

@@ -189,6 +189,11 @@ class Simulation3D(Simulation):
         self.part_force = np.zeros((len(self.part_names), 3))
         self._init_run_state()
 
+    def __setstate__(self, state):
+        # pickling (a checkpoint) copies a view: tie the mass channel to the grid again
+        self.__dict__.update(state)
+        self.grid_m = self.grid[..., 0]
+
     # ------------------------------------------------------------------ setup
     @staticmethod
     def _radius(it):

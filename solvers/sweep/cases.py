@@ -18,6 +18,11 @@ solver's.
 
 It reports failure by raising; the job records the error message and never a number.
 
+A case function with the attribute ``checkpoints = True`` is also given ``checkpoint`` (a file
+of its own case) and ``checkpoint_every`` (seconds) by the job, and is expected to save itself
+there now and then and to go on from that file when it finds one (:func:`plasticity_case3d`
+does, through :func:`solvers.plasticity.case3d.rfp3d`); these are not table settings.
+
 The settings a table records are the case function's settings with its defaults filled in
 (:func:`resolve_settings`), so a later change of a default is caught when a job resumes.
 """
@@ -30,7 +35,7 @@ import sys
 from collections.abc import Mapping
 
 __all__ = ["plasticity_case", "plasticity_case3d", "resolve_settings", "normalise_result",
-           "qualified_name", "MEDIUM_KEYS"]
+           "qualified_name", "MEDIUM_KEYS", "CHECKPOINT_KEYS"]
 
 MEDIUM_KEYS = ("mu_c", "rho_c", "g")
 _ANGLE_KEYS = ("beta", "gamma", "psi")
@@ -40,6 +45,9 @@ _MATERIAL_KEYS = ("E", "nu")
 # rfp() keywords that are not table settings: how a case runs, not what it computes. A case
 # runs on one thread (a Dask worker thread each) and only its numbers are wanted.
 _EXECUTION = {"threads": 1, "return_simulation": False}
+# rfp() keywords the job gives each case of its own (a case function with ``checkpoints =
+# True`` takes them): where the running case saves itself, and how often (solvers.sweep.job).
+CHECKPOINT_KEYS = ("checkpoint", "checkpoint_every")
 
 # Defaults of the required rfp() settings: Li 2013's small plate (3.81 cm long, 2.54 cm wide)
 # at 7.62 cm depth (figures as recalled from Li 2013, not checked against the paper).
@@ -107,7 +115,8 @@ def resolve_settings(case_function, settings: dict | None) -> dict:
     custom = getattr(case_function, "resolve_settings", None)
     if custom is not None:
         return dict(custom(settings))
-    params, var_keyword = _keyword_parameters(case_function, _ANGLE_KEYS + MEDIUM_KEYS)
+    params, var_keyword = _keyword_parameters(case_function,
+                                              _ANGLE_KEYS + MEDIUM_KEYS + CHECKPOINT_KEYS)
     return _fill(params, var_keyword, settings, qualified_name(case_function))
 
 
@@ -238,6 +247,9 @@ def _solve(rfp, angles, mu_c, rho_c, g, settings):
     elif "g" in params:
         settings["g"] = g
     settings.update({k: v for k, v in _EXECUTION.items() if k in params})
+    for key in CHECKPOINT_KEYS:  # given by the job; a solver without checkpoints runs without
+        if key not in params:
+            settings.pop(key, None)
     if "psi" in params and len(angles) == 3:
         settings["psi"] = angles[2]
         angles = angles[:2]
@@ -254,10 +266,14 @@ def _plasticity_settings(settings, rfp=None, defaults=None):
     if execution:
         raise TypeError(f"{', '.join(execution)}: not a table setting (the job runs each case "
                         f"with {', '.join(f'{k}={_EXECUTION[k]}' for k in execution)})")
+    runtime = sorted(set(settings) & set(CHECKPOINT_KEYS))
+    if runtime:
+        raise TypeError(f"{', '.join(runtime)}: not a table setting (the job gives each case "
+                        f"its own checkpoint file; generate(checkpoint_every=...) sets how often)")
     settings = {**defaults, **settings}
     material = {k: settings.pop(k) for k in _MATERIAL_KEYS if k in settings}
     rfp_params, var_keyword = _keyword_parameters(
-        rfp, _ANGLE_KEYS + ("material", "gravity", "g") + tuple(_EXECUTION))
+        rfp, _ANGLE_KEYS + ("material", "gravity", "g") + tuple(_EXECUTION) + CHECKPOINT_KEYS)
     out = _fill(rfp_params, var_keyword, settings, qualified_name(rfp))
     # Settings that a preset fills when left None are recorded with the preset's numbers, so
     # that a change of the preset is caught when a job resumes.
@@ -346,3 +362,6 @@ plasticity_case3d.resolve_settings = _plasticity3d_settings
 plasticity_case3d.check = lambda medium, settings: _plasticity_check(
     medium, settings, _POSITIVE + ("width",))
 plasticity_case3d.angles = 3
+# a 3D case runs for half an hour or more: the job gives it a checkpoint file (rfp3d's
+# ``checkpoint``), so that a stopped job's running cases go on where they were
+plasticity_case3d.checkpoints = True

@@ -5,7 +5,7 @@
                          --cells-per-length N --speed V --travel S] [-s KEY=VALUE ...]
                         [--workers N | --scheduler ADDRESS]
                         [--threads] [--retry-failed] [--overwrite] [--case-function MODULE:NAME]
-                        [--case-timeout SECONDS] [--no-progress]
+                        [--case-timeout SECONDS] [--checkpoint-every SECONDS] [--no-progress]
 
 ``--psi-step`` makes a 3D table alpha(beta, gamma, psi) with the 3D solver (psi over [0, 90] deg;
 only the cases the symmetries of :mod:`rft.tables.symmetry3d` do not give are computed).
@@ -23,7 +23,7 @@ import sys
 
 __all__ = ["main", "build_parser"]
 
-from solvers.sweep.job import DEFAULT_CASE_TIMEOUT
+from solvers.sweep.job import DEFAULT_CASE_TIMEOUT, DEFAULT_CHECKPOINT_EVERY
 
 # Solver settings with their own options (others through -s KEY=VALUE); None = solver default.
 _SOLVER_OPTIONS = (
@@ -71,7 +71,8 @@ def _cmd_generate(args) -> int:
         workers=args.workers, scheduler=args.scheduler, processes=not args.threads,
         retry_failed=args.retry_failed, overwrite=args.overwrite, progress=not args.no_progress,
         case_timeout=args.case_timeout if args.case_timeout > 0 else None,
-        psi_step=args.psi_step)
+        psi_step=args.psi_step,
+        checkpoint_every=args.checkpoint_every if args.checkpoint_every > 0 else None)
     print(f"{report.path}: {report.done} done, {report.failed} failed, {report.pending} pending; "
           f"{report.ran} cases run in {report.elapsed:.1f} s")
     return 0 if report.complete else 1
@@ -116,6 +117,10 @@ def build_parser() -> argparse.ArgumentParser:
                      metavar="SECONDS",
                      help="a case running longer is recorded as failed and its worker "
                           "restarted (0: no limit)")
+    gen.add_argument("--checkpoint-every", type=float, default=DEFAULT_CHECKPOINT_EVERY,
+                     metavar="SECONDS",
+                     help="a running 3D case saves itself this often to FILE.checkpoints/, and "
+                          "a resumed job goes on from there (0: no checkpoints)")
     gen.add_argument("--no-progress", action="store_true", help="no progress bar")
     return gen
 

@@ -22,6 +22,12 @@ each computed case is recorded with the components its symmetries force to zero 
 0 (their error then covers the measured value), and at once its images, done with 0 attempts,
 or failed with the computed case's error. A job stopped between the two fills the images in when
 it resumes, without computing anything.
+
+A case of the 3D solver runs for half an hour or more, so it saves itself every
+``checkpoint_every`` seconds (10 minutes by default) to its own file in ``out`` +
+``.checkpoints/``; after a stop the resumed job's cases go on from their last save, and end with
+the numbers they would have given without the stop (:mod:`solvers.plasticity.checkpoint`). A
+stop then loses at most those minutes of each running case, not the whole case.
 """
 
 from __future__ import annotations
@@ -44,7 +50,8 @@ import numpy as np
 from solvers.sweep.cases import (MEDIUM_KEYS, normalise_result, plasticity_case,
                                  plasticity_case3d, qualified_name, resolve_settings)
 
-__all__ = ["generate", "SweepReport", "SettingsMismatch", "run_case", "plan", "JobPlan"]
+__all__ = ["generate", "SweepReport", "SettingsMismatch", "run_case", "plan", "JobPlan",
+           "checkpoint_path", "checkpoint_folder"]
 
 
 class SettingsMismatch(ValueError):
@@ -80,6 +87,27 @@ class SweepReport:
 
 
 DEFAULT_CASE_TIMEOUT = 4 * 3600.0  # s: a production case takes about a minute on one core
+DEFAULT_CHECKPOINT_EVERY = 600.0  # s: a stop loses at most this much of each running case
+
+
+def checkpoint_folder(out) -> Path:
+    """The folder of a table's case checkpoints: ``out`` + ``.checkpoints``, absolute (workers
+    on other hosts reach it where the file system is shared; elsewhere they cannot, and their
+    cases run without resuming)."""
+    out = Path(out).resolve()
+    return out.with_name(out.name + ".checkpoints")
+
+
+def checkpoint_path(out, index) -> Path:
+    """The checkpoint file of case ``index`` (grid indices) of the table ``out``."""
+    return checkpoint_folder(out) / f"case-{'-'.join(map(str, index))}.pickle"
+
+
+def _remove_empty(folder):
+    try:
+        folder.rmdir()  # only when empty: the checkpoints of unfinished cases stay
+    except OSError:
+        pass
 
 
 class JobPlan(NamedTuple):
@@ -99,7 +127,7 @@ class JobPlan(NamedTuple):
 # ------------------------------------------------------------------------- worker side
 
 def run_case(case_function, i, j, beta, gamma, medium, settings, timeout=None, *, k=None,
-             psi=None):
+             psi=None, checkpoint=None, checkpoint_every=None):
     """Run one case on a worker and package the outcome (never raises for a failed case).
 
     Parameters
@@ -110,6 +138,9 @@ def run_case(case_function, i, j, beta, gamma, medium, settings, timeout=None, *
     k, psi : int and float, optional
         The psi index and angle of a 3D table's case (the case function then gets psi as its
         third argument and returns three components).
+    checkpoint, checkpoint_every : str and float, optional
+        The case's checkpoint file and the seconds between saves, passed on to a case function
+        that takes them (``case_function.checkpoints``, :mod:`solvers.sweep.cases`).
 
     Returns
     -------
@@ -122,6 +153,8 @@ def run_case(case_function, i, j, beta, gamma, medium, settings, timeout=None, *
     if psi is not None:
         record["k"], angles = k, (beta, gamma, psi)
     outcome = {}
+    if checkpoint is not None:
+        settings = dict(settings, checkpoint=checkpoint, checkpoint_every=checkpoint_every)
     if timeout is None:
         _compute(outcome, case_function, angles, medium, settings)
     else:
@@ -344,7 +377,8 @@ def _say(message, quiet):
 def generate(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, settings=None,
              case_function=None, workers=None, scheduler=None, client=None, processes=True,
              retry_failed=False, overwrite=False, progress=True, on_case=None,
-             case_timeout=DEFAULT_CASE_TIMEOUT, psi_step=None) -> SweepReport:
+             case_timeout=DEFAULT_CASE_TIMEOUT, psi_step=None,
+             checkpoint_every=DEFAULT_CHECKPOINT_EVERY) -> SweepReport:
     """Compute an RFP table: every (beta, gamma) case of the grid, on Dask distributed.
 
     Resumable: call it again with the same arguments after any interruption and it runs only
@@ -392,6 +426,12 @@ def generate(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, setti
         Seconds a case may run (default 4 hours); a case that takes longer is recorded as failed
         and its worker restarted (worker processes only: a thread cannot be stopped). None: no
         limit.
+    checkpoint_every : float or None
+        Seconds of wall time between the checkpoints of a running case, for a case function
+        that takes them (``checkpoints = True``, as the 3D solver's): each case saves itself to
+        its own file in the folder ``out`` + ``.checkpoints`` (:func:`checkpoint_path`), a
+        stopped job's running cases go on from their last save when it resumes, and a file is
+        deleted when its case finishes (the folder when it is empty). None: no checkpoints.
 
     Returns
     -------
@@ -414,6 +454,9 @@ def generate(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, setti
     start = time.perf_counter()
     if scheduler is not None and (workers is not None or client is not None):
         raise ValueError("give at most one of scheduler, workers and client")
+    if checkpoint_every is not None and not (checkpoint_every >= 0):
+        raise ValueError(f"checkpoint_every must be >= 0 seconds or None, got "
+                         f"{checkpoint_every!r}")
     if case_timeout is not None and not (case_timeout > 0):
         raise ValueError(f"case_timeout must be a positive number of seconds or None, got "
                          f"{case_timeout!r}")
@@ -437,9 +480,11 @@ def generate(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, setti
                 for index in job.refill:  # images a stopped job did not write
                     _write_images(writer, job.symmetry, index, table)
                 if job.todo:
+                    saves = None if checkpoint_every is None else (out, checkpoint_every)
                     ran = _run(writer, job, _start_client,
                                (client, scheduler, workers, processes), quiet, on_case,
-                               case_timeout)
+                               case_timeout, saves)
+                _remove_empty(checkpoint_folder(out))
         after = read_table(out).counts
     if after["failed"]:
         _say(f"{out}: {after['failed']} cases failed; `rft tables show {out}` lists them, "
@@ -508,9 +553,9 @@ def _write_images(writer, symmetry, index, source):
                                        f"{error}", derived=True)
 
 
-def _run(writer, job, starter, how, quiet, on_case, case_timeout=None):
+def _run(writer, job, starter, how, quiet, on_case, case_timeout=None, saves=None):
     """Submit the cases of ``job`` (:class:`JobPlan`), record each as it finishes; returns the
-    number recorded."""
+    number recorded. ``saves``: (table path, seconds between checkpoints) or None."""
     _require_extra()
     from dask.distributed import as_completed
     from tqdm.auto import tqdm
@@ -528,6 +573,9 @@ def _run(writer, job, starter, how, quiet, on_case, case_timeout=None):
             i, j = index[:2]
             three_d = {} if psi is None else {"k": index[2], "psi": float(psi[index[2]])}
             name = "-".join(map(str, index))
+            if saves is not None and getattr(job.case_function, "checkpoints", False):
+                three_d.update(checkpoint=str(checkpoint_path(saves[0], index)),
+                               checkpoint_every=float(saves[1]))
             future = client.submit(run_case, job.case_function, i, j, float(beta[i]),
                                    float(gamma[j]), job.medium, job.settings, case_timeout,
                                    **three_d, pure=False, priority=-rank,
