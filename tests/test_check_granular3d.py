@@ -227,3 +227,52 @@ def test_out_of_regime_runs_are_flagged():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         _warn_out_of_regime(0.2, 0.04, 4)  # the reduced sweep's plates at 4 cells: in regime
+
+
+def test_a_stopped_simulation_goes_on_from_its_checkpoint(tmp_path, monkeypatch):
+    """The driver with ``checkpoints``: a simulation stopped in its run after a save, called
+    again, goes on from the file and returns the forces of the run that never stopped, to the
+    bit; its file is gone afterwards. Another body (a different key) does not take it."""
+    import solvers.plasticity.checkpoint as checkpoint
+
+    L, depth = 0.03, 0.08
+    plate = [_placed(square_plate(L, 2), np.eye(3), (0.0, 0.0, -depth))]
+    plain = PlasticitySolver3D(material=GLASS_BEADS, cells_per_side=3, ppc=1, travel=0.3,
+                               threads=1)
+    f, se, pos, meta = _plate_down(plain, plate, depth)
+    saving = PlasticitySolver3D(material=GLASS_BEADS, cells_per_side=3, ppc=1, travel=0.3,
+                                threads=1, checkpoints=str(tmp_path / "saves"))
+
+    class Stop(Exception):
+        pass
+
+    class StopsOnce(checkpoint.Checkpoint):
+        def __call__(self, sim):
+            if sim.step_count == meta["steps"] - 30:
+                self.save(sim)
+                raise Stop
+
+    monkeypatch.setattr(checkpoint, "Checkpoint", StopsOnce)
+    with pytest.raises(Stop):
+        _plate_down(saving, plate, depth, frame=meta["frame"])
+    monkeypatch.undo()
+    (saved,) = (tmp_path / "saves").iterdir()
+    other = [_placed(square_plate(L, 2), np.eye(3), (0.001, 0.0, -depth))]
+    assert saving._checkpoint(other, Motion((0.0, 0.0, -depth), (0.0, 0.0, -0.2)),
+                              meta["frame"]).path != saved
+    f2, se2, pos2, meta2 = _plate_down(saving, plate, depth, frame=meta["frame"])
+    assert not saved.exists()
+    np.testing.assert_array_equal(f2, f)
+    np.testing.assert_array_equal(se2, se)
+    np.testing.assert_array_equal(pos2, pos)
+    assert meta2["steps"] == meta["steps"] and f[0, 2] > 10 * se[0, 2]
+
+
+def test_the_cli_keeps_3d_checkpoints_beside_its_journal(tmp_path):
+    from solvers.check.cli import build_parser, granular3d_medium
+
+    args = build_parser().parse_args(["run", "--medium", "granular3d", "--report",
+                                      str(tmp_path)])
+    assert granular3d_medium(args).solver.checkpoints == f"{tmp_path}/cases.jsonl.checkpoints"
+    args = build_parser().parse_args(["run", "--medium", "granular3d"])
+    assert granular3d_medium(args).solver.checkpoints is None

@@ -136,7 +136,14 @@ def granular3d_medium(args):
     return plasticity_medium_3d(backend=_granular_backend(args), material=granular3d_material(args),
                                 cells_per_side=args.cells_per_side, ppc=args.ppc,
                                 travel=args.travel_sides, margin=_margin3d(args),
-                                threads=args.threads)
+                                threads=args.threads, checkpoints=_checkpoints(args))
+
+
+def _checkpoints(args):
+    """The folder of the running 3D simulations' checkpoints: beside the journal (none
+    without one: nothing would resume the run)."""
+    path = _journal_path(args)
+    return None if path is None else f"{path}.checkpoints"
 
 
 def _margin3d(args):
@@ -233,9 +240,13 @@ def _cmd_run(args) -> int:
 _NOT_RESULT_KEYS = ("phi_step", "directions", "sizes", "alignments")
 
 
+def _journal_path(args):
+    return args.journal or (f"{args.report}/cases.jsonl" if args.report else None)
+
+
 def _journal(args, medium):
     """The run's journal for ``medium`` (None without --journal or --report)."""
-    path = args.journal or (f"{args.report}/cases.jsonl" if args.report else None)
+    path = _journal_path(args)
     if path is None:
         return None
     from solvers.check.journal import Journal

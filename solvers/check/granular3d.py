@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -113,6 +114,14 @@ class PlasticitySolver3D:
         Numba threads of each simulation.
     record_every : int
         Steps per recorded force sample.
+    checkpoints : str or path-like, optional
+        A folder where each running simulation saves itself every ``checkpoint_every`` seconds
+        of wall time (:class:`~solvers.plasticity.checkpoint.Checkpoint`, one file per body,
+        motion, bed and settings); a call that finds its own file goes on from it and returns
+        what it would have without the stop. A file is deleted when its simulation finishes.
+        ``rft check run`` puts them beside its journal (``cases.jsonl.checkpoints/``).
+    checkpoint_every : float
+        Seconds between saves.
 
     Calling it runs one simulation: ``solver(meshes, motion, frame=None)`` returns
     ``(part_forces (P, 3) N, stderr (P, 3) N, position (3,) m, meta)``; ``meta["frame"]``
@@ -130,6 +139,8 @@ class PlasticitySolver3D:
     mu_w: float = 0.0
     threads: int | None = None
     record_every: int = 10
+    checkpoints: str | None = None
+    checkpoint_every: float = 600.0
 
     def __post_init__(self):
         if not isinstance(self.material, Material):
@@ -199,12 +210,19 @@ class PlasticitySolver3D:
                           velocity=tuple(motion.velocity), contact=self.contact, mu_w=self.mu_w,
                           name="body")
         started = time.perf_counter()
-        sim = Simulation3D(bed, self.material, [body], threads=self.threads)
-        sim.settle()
+        saver = self._checkpoint(meshes, motion, frame)
+        sim = None if saver is None else saver.load()
+        if sim is None:
+            sim = Simulation3D(bed, self.material, [body], threads=self.threads)
+        body = sim.intruders[0]  # a resumed simulation's own (its ramp time was set there)
+        if sim.motion_time is None:
+            sim.settle(on_step=saver, resume=True)
         duration, window_t0 = run_times(frame["travel"], speed, body.ramp_time,
                                         self.window_start)
-        sim.run(duration, record_every=self.record_every)
-        wall = time.perf_counter() - started
+        sim.run(duration, record_every=self.record_every, on_step=saver, resume=True)
+        wall = time.perf_counter() - started if saver is None else saver.wall_time()
+        if saver is not None:
+            saver.remove()
         forces, errors, position, window = steady_part_forces(sim, names, window_t0, shift,
                                                               n_batches=self.n_batches)
         m = sim.material
@@ -216,6 +234,31 @@ class PlasticitySolver3D:
                 "material": {"mu_c": m.mu_c, "rho_c": m.rho_c, "E": m.E, "nu": m.nu},
                 "wall_s": wall, "frame": frame, "solver": "solvers.plasticity.Simulation3D"}
         return forces, errors, position, meta
+
+    def _checkpoint(self, meshes, motion, frame):
+        """The Checkpoint of one simulation (None without ``checkpoints``): named by a digest
+        of everything the simulation depends on, the parts' vertices and faces, the motion,
+        the bed and the solver's settings."""
+        if self.checkpoints is None:
+            return None
+        import hashlib
+        import pickle
+        from dataclasses import asdict
+
+        from solvers.plasticity.checkpoint import Checkpoint
+
+        settings = {k: v for k, v in asdict(self).items()
+                    if k not in ("checkpoints", "checkpoint_every", "window_start", "n_batches")}
+        bed = frame["bed"]
+        what = (settings, [(np.asarray(m.vertices, float).tobytes(),
+                            np.asarray(m.faces, np.int64).tobytes()) for m in meshes],
+                np.asarray(motion.position, float).tobytes(),
+                np.asarray(motion.velocity, float).tobytes(),
+                (bed.width, bed.breadth, bed.height, bed.dx, bed.ppc, bed.headroom),
+                np.asarray(frame["shift"], float).tobytes(), float(frame["travel"]))
+        key = hashlib.sha256(pickle.dumps(what, protocol=4)).hexdigest()
+        return Checkpoint(Path(self.checkpoints) / f"sim-{key[:24]}.pickle",
+                          every=self.checkpoint_every, key=key)
 
 
 def _warn_out_of_regime(speed, side, cells_per_side):
