@@ -101,9 +101,20 @@ def checkpointed_case3d(beta, gamma, psi, *, mu_c, rho_c, g, checkpoint=None,
         Path(checkpoint).parent.mkdir(parents=True, exist_ok=True)
         Path(checkpoint).write_text("saved")
     result = logged_case3d(beta, gamma, psi, mu_c=mu_c, rho_c=rho_c, g=g)
-    if checkpoint is not None:
-        Path(checkpoint).unlink()
-    return result
+    if checkpoint is None:
+        return result
+    Path(checkpoint).unlink()
+    return _ResumedResult(result["alpha"], result["stderr"], RESUMED_WALL_TIME)
 
 
 checkpointed_case3d.checkpoints = True
+RESUMED_WALL_TIME = 1234.5  # s: the whole case's time that checkpointed_case3d reports
+
+
+class _ResumedResult:
+    """A 3D result as rfp3d gives it, with the whole case's wall time in its metadata."""
+
+    def __init__(self, alpha, stderr, wall_time):
+        self.alpha_x, alpha_y, self.alpha_z = alpha
+        self.stderr_x, stderr_y, self.stderr_z = stderr
+        self.metadata = {"alpha_y": alpha_y, "stderr_y": stderr_y, "wall_time": wall_time}

@@ -252,6 +252,8 @@ def test_the_job_gives_each_case_its_own_checkpoint_file(tmp_path):
     left = [p.name for p in checkpoint_folder(out).iterdir()]
     assert left == ["case-2-1-0.pickle"]  # beta = 90, gamma = 0, psi = 0 deg failed
     assert read_table(out).settings == {}
+    done = [c for c in computed if t.status[c] == 1]
+    assert done and all(t.wall_time[c] == _sweep_cases.RESUMED_WALL_TIME for c in done)
     _sweep_cases.FAILING3D.clear()
     (checkpoint_folder(out) / left[0]).unlink()
     assert generate(out, **job, retry_failed=True).complete
@@ -259,6 +261,8 @@ def test_the_job_gives_each_case_its_own_checkpoint_file(tmp_path):
     SAVES.clear()
     assert generate(tmp_path / "u.h5", **job, checkpoint_every=None).complete
     assert SAVES and set(SAVES) == {(None, None)}
+    u = read_table(tmp_path / "u.h5")
+    assert np.nanmax(u.wall_time) < 60.0  # this call's own time when there is no checkpoint
     with pytest.raises(ValueError, match="checkpoint_every must be >= 0"):
         generate(tmp_path / "v.h5", **job, checkpoint_every=-1.0)
 

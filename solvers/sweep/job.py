@@ -145,7 +145,9 @@ def run_case(case_function, i, j, beta, gamma, medium, settings, timeout=None, *
     Returns
     -------
     dict
-        ``i, j, ok, alpha, stderr, error, wall_time, worker, hung`` (and ``k`` in 3D).
+        ``i, j, ok, alpha, stderr, error, wall_time, worker, hung`` (and ``k`` in 3D);
+        ``wall_time`` is this call's, or for a case given a checkpoint the whole case's as its
+        result's ``metadata["wall_time"]`` gives it (the runs before a resume included).
     """
     start = time.perf_counter()
     record = {"i": i, "j": j, "worker": f"{socket.gethostname()}:{os.getpid()}", "hung": False}
@@ -170,7 +172,8 @@ def run_case(case_function, i, j, beta, gamma, medium, settings, timeout=None, *
         record.update(ok=False, hung=True,
                       error=f"TimeoutError: the case did not finish within {timeout:g} s "
                             f"(--case-timeout); --retry-failed runs it again")
-    record["wall_time"] = time.perf_counter() - start
+    # a case resumed from its checkpoint reports the whole case's time, the runs before included
+    record["wall_time"] = outcome.get("wall_time", time.perf_counter() - start)
     return record
 
 
@@ -178,6 +181,9 @@ def _compute(outcome, case_function, angles, medium, settings):
     try:
         result = case_function(*angles, **medium, **settings)
         outcome["alpha"], outcome["stderr"] = normalise_result(result, len(angles))
+        meta = getattr(result, "metadata", None)
+        if settings.get("checkpoint") and isinstance(meta, dict) and "wall_time" in meta:
+            outcome["wall_time"] = float(meta["wall_time"])
     except Exception as err:  # the failure is data: stored with its message, retried on request
         frame = traceback.extract_tb(err.__traceback__)[-1:] or None
         where = f" (at {Path(frame[0].filename).name}:{frame[0].lineno} in {frame[0].name})" \
