@@ -160,3 +160,17 @@ def test_table_method_reaches_the_backend_and_the_journal_only_when_cubic(tmp_pa
     assert _granular_backend(cubic)._method == "cubic"
     assert "table_method" not in _journal(linear, "granular").settings
     assert _journal(cubic, "granular").settings["table_method"] == "cubic"
+
+
+def test_ppc_reaches_the_plane_strain_medium_and_the_journal_only_when_not_2(tmp_path):
+    """``--ppc`` sets the plane-strain runs' points per cell too; the tables' 2 is not recorded
+    in the journal, so the journals made before 2D took the option still resume."""
+    from solvers.check.cli import _journal, granular_medium
+
+    path = _table(tmp_path, "t", thickness=None, contact_model="field")
+    two = _resolved("--table", path, "--report", str(tmp_path / "a"))
+    three = _resolved("--table", path, "--ppc", "3", "--report", str(tmp_path / "b"))
+    assert granular_medium(two).ppc == 2 and granular_medium(three).ppc == 3
+    assert "ppc" not in _journal(two, "granular").settings
+    assert _journal(three, "granular").settings["ppc"] == 3
+    assert _journal(three, "granular3d").settings["ppc"] == 3  # a 3D key all along

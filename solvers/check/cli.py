@@ -110,7 +110,7 @@ def granular_medium(args):
                           margin=args.margin, backend=_granular_backend(args),
                           contact_model=args.contact_model,
                           perimeter_bins=args.perimeter_bins, threads=args.threads,
-                          extrapolate_speed=args.extrapolate_speed)
+                          extrapolate_speed=args.extrapolate_speed, ppc=args.ppc)
 
 
 def granular3d_material(args):
@@ -271,6 +271,9 @@ def _journal(args, medium):
         # existed (linear interpolation) still resume
         if getattr(args, "table_method", "linear") != "linear":
             settings["table_method"] = args.table_method
+    if medium == "granular" and getattr(args, "ppc", 2) != 2:
+        # as table_method: the plane-strain journals made before 2D took --ppc ran 2
+        settings["ppc"] = args.ppc
     return Journal(path, settings)
 
 
@@ -295,6 +298,8 @@ def _settings_note(args, media=("granular",)) -> str:
                          ("granular3d", GRANULAR3D_KEYS)):
         if medium in media:
             shown = ", ".join(f"{k}={values[k]}" for k in keys if k in values)
+            if medium == "granular" and "ppc" in values:  # not a journal key (_journal)
+                shown += f", ppc={values['ppc']}"
             lines.append(f"{medium} settings: {shown}.")
     if values.get("table"):
         lines.append(f"Table interpolation: {values.get('table_method', 'linear')}.")
@@ -441,7 +446,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="V plate side L (m); the force scales as L^3 at a fixed depth / L")
     g3.add_argument("--centroid-depth", type=float, default=0.6, help="V centroid depth (m)")
     g3.add_argument("--cells-per-side", type=float, default=4, help="grid cells per plate side")
-    g3.add_argument("--ppc", type=int, default=2, help="material points per cell per direction")
+    g3.add_argument("--ppc", type=int, default=2,
+                    help="material points per cell per direction (granular too: the tables' "
+                         "plates ran 2)")
     g3.add_argument("--travel-sides", type=float, default=0.4,
                     help="distance moved, in plate sides")
     g3.add_argument("--speed", type=float, default=0.2, help="speed (m/s)")
