@@ -263,8 +263,9 @@ def test_the_job_gives_each_case_its_own_checkpoint_file(tmp_path):
     assert SAVES and set(SAVES) == {(None, None)}
     u = read_table(tmp_path / "u.h5")
     assert np.nanmax(u.wall_time) < 60.0  # this call's own time when there is no checkpoint
-    with pytest.raises(ValueError, match="checkpoint_every must be >= 0"):
-        generate(tmp_path / "v.h5", **job, checkpoint_every=-1.0)
+    for bad in (-1.0, 0.0, math.nan):
+        with pytest.raises(ValueError, match="checkpoint_every must be a positive number"):
+            generate(tmp_path / "v.h5", **job, checkpoint_every=bad)
 
 
 def test_checkpoint_keys_are_not_table_settings():

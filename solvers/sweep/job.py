@@ -460,8 +460,8 @@ def generate(out, *, mu_c, rho_c, g=9.81, beta_step=15.0, gamma_step=15.0, setti
     start = time.perf_counter()
     if scheduler is not None and (workers is not None or client is not None):
         raise ValueError("give at most one of scheduler, workers and client")
-    if checkpoint_every is not None and not (checkpoint_every >= 0):
-        raise ValueError(f"checkpoint_every must be >= 0 seconds or None, got "
+    if checkpoint_every is not None and not (checkpoint_every > 0):
+        raise ValueError(f"checkpoint_every must be a positive number of seconds or None, got "
                          f"{checkpoint_every!r}")
     if case_timeout is not None and not (case_timeout > 0):
         raise ValueError(f"case_timeout must be a positive number of seconds or None, got "
