@@ -4,15 +4,18 @@ A buried rough plate pushed down through a settled glass-bead bed: every step ru
 P2G, grid update with intruder coupling and walls, G2P and the constitutive update. Timed with
 the default field contact (a zero-thickness plate, and the 3-cell plate) and, in the same run
 for the ratio, the node contact of sessions 1-3 (3-cell plate); then the 3D solver with a
-zero-thickness square plate (field contact). Prints a table, then one JSON object per figure as
-the last lines.
+zero-thickness square plate (field contact), in two beds: 1 cm cells (48 000 points, 13 % of
+them within the plate's contact band, the points that take its surface tests) and 5 mm cells
+(384 000 points, 3.6 %; a 6-cell 3D table case has 0.5-0.8 million points and 1.0-1.5 % in the
+band, so the second is the nearer to the production runs). Prints a table, then one JSON object
+per figure as the last lines.
 
 On a machine shared with other jobs a thread count above one measures the load as much as the
 kernels: the 3D lines also give the CPU time the process got per second of wall time (2.0 = both
 threads ran all the time). ``--split`` adds the time of each phase of the 3D step (P2G, grid
 update, G2P, constitutive update), wall and CPU, per thread count.
 
-Run:  python benchmarks/bench_mpm.py [--dx DX] [--steps S] [--dx3d DX] [--steps3d S] [--rfp]
+Run:  python benchmarks/bench_mpm.py [--dx DX] [--steps S] [--dx3d DX,DX] [--steps3d S] [--rfp]
       [--only3d] [--split]
 """
 
@@ -62,7 +65,7 @@ def _moving(sim, warm):
 
 def _sim_3d(threads, dx):
     """The 3D case: a 5 cm square plate pushed down at 0.2 m/s through a 20 x 20 x 15 cm bed
-    (48 000 points at the default dx of 1 cm)."""
+    (48 000 points at dx = 1 cm, 384 000 at 5 mm)."""
     from solvers.plasticity.shapes3d import Plate3D
     from solvers.plasticity.simulation3d import Bed3D, Intruder3D, Simulation3D
     numba.set_num_threads(threads)
@@ -73,8 +76,13 @@ def _sim_3d(threads, dx):
 
 
 def throughput_3d(threads, dx=0.01, steps=100):
-    """(point updates/s, points, CPU seconds per wall second) of the 3D step."""
-    return _timed_steps(_sim_3d(threads, dx), steps, warm=10, cpu=True)
+    """(point updates/s, points, CPU seconds per wall second, fraction of the points within the
+    plate's contact band) of the 3D step."""
+    from solvers.plasticity.kernels3d import NEAR_POINT
+
+    sim = _sim_3d(threads, dx)
+    near = float(np.mean(sim._sdf_points(sim.x, 0) < NEAR_POINT * dx))
+    return _timed_steps(sim, steps, warm=10, cpu=True) + (near,)
 
 
 PHASES = ("_p2g", "_grid_update", "_g2p", "_constitutive_update")
@@ -116,8 +124,10 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dx", type=float, default=0.0025)
     ap.add_argument("--steps", type=int, default=300)
-    ap.add_argument("--dx3d", type=float, default=0.01)
-    ap.add_argument("--steps3d", type=int, default=100)
+    ap.add_argument("--dx3d", default="0.01,0.005",
+                    help="comma list of the 3D beds' cell sizes (m)")
+    ap.add_argument("--steps3d", type=int, default=100,
+                    help="steps timed at dx = 1 cm (fewer in finer beds: as many point updates)")
     ap.add_argument("--only3d", action="store_true", help="time the 3D step alone")
     ap.add_argument("--rfp", action="store_true", help="also time one production rfp case")
     ap.add_argument("--split", action="store_true",
@@ -133,16 +143,22 @@ def main(argv=None):
             print(f"{contact}: {n} points, {th} thread(s): {rate / 1e6:.2f} M point updates/s, "
                   f"speed-up {rate / base:.2f} over one thread")
             report.add(f"mpm point updates ({contact})", rate, "1/s", th)
-    base = None
-    for th in sorted({1, nmax}):
-        rate, n, busy = throughput_3d(th, a.dx3d, a.steps3d)
-        base = rate if base is None else base
-        print(f"3D, square zero-thickness plate: {n} points, {th} thread(s): {rate / 1e6:.2f} M point "
-              f"updates/s, speed-up {rate / base:.2f} over one thread, {busy:.2f} CPU s per s")
-        report.add("mpm3d point updates (field, zero-thickness square plate)", rate, "1/s", th)
-        report.add("mpm3d CPU seconds per wall second", busy, "1", th)
+    beds = [float(d) for d in a.dx3d.split(",")]
+    for dx in beds:
+        base = None
+        steps = max(10, int(round(a.steps3d * (dx / 0.01) ** 3)))
+        bed = "" if dx == 0.01 else f", dx {dx:g} m"  # the first bed keeps its old row names
+        for th in sorted({1, nmax}):
+            rate, n, busy, near = throughput_3d(th, dx, steps)
+            base = rate if base is None else base
+            print(f"3D, square zero-thickness plate, dx {dx:g} m: {n} points ({100 * near:.1f} % "
+                  f"in the contact band), {th} thread(s): {rate / 1e6:.2f} M point updates/s, "
+                  f"speed-up {rate / base:.2f} over one thread, {busy:.2f} CPU s per s")
+            report.add(f"mpm3d point updates (field, zero-thickness square plate{bed})", rate,
+                       "1/s", th)
+            report.add(f"mpm3d CPU seconds per wall second{bed}", busy, "1", th)
     for th in sorted({1, nmax}) if a.split else ():
-        phases, n = split_3d(th, a.dx3d)
+        phases, n = split_3d(th, beds[0])
         total = sum(w for w, _ in phases.values())
         print(f"3D step, {th} thread(s), {n} points, ms per step (wall / CPU): " + ", ".join(
             f"{name.strip('_')} {w:.2f} / {c:.2f}" for name, (w, c) in phases.items())
