@@ -100,12 +100,15 @@ def test_resume_refuses_another_loop(tmp_path):
     sim = saver.load()
     with pytest.raises(InputError, match="stopped part-way through a settle"):
         sim.run(RUN * sim.dt, resume=True)
+    with pytest.raises(InputError, match="settle with other settings: steps 10 .the stopped "
+                                         r"settle.s: \d+."):
+        sim.settle(duration=10 * sim.dt, resume=True)
     sim.settle(duration=SETTLE * sim.dt, resume=True)
     with pytest.raises(_Stop):
         sim.run(RUN * sim.dt, record_every=7, on_step=_stop_at(saver, 3))
-    with pytest.raises(InputError, match="other settings: steps 20 .stopped at 40."):
+    with pytest.raises(InputError, match="other settings: steps 20 .the stopped run.s: 40."):
         sim.run(20 * sim.dt, record_every=7, resume=True)
-    with pytest.raises(InputError, match="record_every 5 .stopped at 7."):
+    with pytest.raises(InputError, match="record_every 5 .the stopped run.s: 7."):
         sim.run(RUN * sim.dt, record_every=5, resume=True)
 
 

@@ -582,13 +582,12 @@ class Simulation:
             Go on with a settling that stopped part-way (a simulation loaded from a checkpoint)
             instead of starting one; with none part-way, start one.
         """
-        loop = self._pending_loop("settle", resume)
+        c = self.material.p_wave_speed
+        H = self.bed.height
+        n = self._steps_for(20.0 * H / c if duration is None else duration)
+        loop = self._pending_loop("settle", resume, n)
         if loop is None:
-            c = self.material.p_wave_speed
-            H = self.bed.height
-            duration = 20.0 * H / c if duration is None else duration
             self.damping_rate = c / H if damping_rate is None else damping_rate
-            n = self._steps_for(duration)
             loop = self._loop = dict(kind="settle", n=n, done=0,
                                      n_rest=max(1, int(rest_fraction * n)),
                                      acc=np.zeros_like(self.rest_force))
@@ -655,7 +654,7 @@ class Simulation:
                              f"{loop['kind']} ({loop['done']} of {loop['n']} steps); resume that")
         asked = {"steps": n, "record_every": record_every}
         stored = {"steps": loop["n"], "record_every": loop.get("record_every")}
-        differ = [f"{k} {asked[k]} (stopped at {stored[k]})" for k in asked
+        differ = [f"{k} {asked[k]} (the stopped {kind}'s: {stored[k]})" for k in asked
                   if asked[k] is not None and asked[k] != stored[k]]
         if differ:
             raise InputError(f"cannot resume the {kind} with other settings: {', '.join(differ)}")
