@@ -618,10 +618,11 @@ class Simulation:
         step-scale noise). ``callback(sim)`` is called after each record; ``on_step`` and
         ``resume`` as in :meth:`settle` (a resumed run must ask for the same number of steps).
         """
-        loop = self._pending_loop("run", resume, self._steps_for(duration), record_every)
+        n = self._steps_for(duration)  # once: a progress bar counts its calls (progress.track)
+        loop = self._pending_loop("run", resume, n, record_every)
         if loop is None:
             self.start_motion()
-            loop = self._loop = dict(kind="run", n=self._steps_for(duration), done=0,
+            loop = self._loop = dict(kind="run", n=n, done=0,
                                      record_every=record_every, count=0,
                                      acc=np.zeros_like(self.part_force))
         n, acc = loop["n"], loop["acc"]
