@@ -14,7 +14,8 @@ import numpy as np
 
 from solvers.check.types import CaseResult, Motion
 
-__all__ = ["Case", "check_case", "check_sweep", "summarise", "SHADOW_TOLERANCE"]
+__all__ = ["Case", "check_case", "check_sweep", "summarise", "y_mirror_image", "SHADOW_TOLERANCE",
+           "MIRROR_Y"]
 
 # A part counts as off the leading surface when the rest of the body shadows more than this
 # share of its leading area (plane-strain strips: the occlusion rays of the engine).
@@ -44,7 +45,8 @@ class Case:
     all_leading: bool | None = None
 
 
-def check_case(case, medium, *, rft=True, parts_alone=True, rerun_single=False) -> CaseResult:
+def check_case(case, medium, *, rft=True, parts_alone=True, rerun_single=False,
+               simulated=None) -> CaseResult:
     """Run one case: (a) the whole body, (b) each part alone, (c) RFT.
 
     Parameters
@@ -60,6 +62,9 @@ def check_case(case, medium, *, rft=True, parts_alone=True, rerun_single=False) 
         Simulate a one-part body's part alone again instead of reusing the whole (the part alone
         *is* the body, so the default saves a run; True checks that path and the solver's
         determinism).
+    simulated : tuple, optional
+        ``(whole, alone)``, the direct simulations already known (e.g. a mirror image's,
+        :func:`y_mirror_image`): only RFT is computed.
 
     Returns
     -------
@@ -68,13 +73,10 @@ def check_case(case, medium, *, rft=True, parts_alone=True, rerun_single=False) 
     if case.motion.dimension != medium.dimension:
         raise ValueError(f"case {case.name!r} is {case.motion.dimension}D, medium "
                          f"{medium.name!r} is {medium.dimension}D")
-    whole = medium.simulate(case.parts, case.motion)
-    if len(case.parts) == 1 and not rerun_single:
-        alone = [whole]
-    elif not parts_alone:
-        alone = []
+    if simulated is not None:
+        whole, alone = simulated
     else:
-        alone = [medium.simulate([p], case.motion, reference=whole) for p in case.parts]
+        whole, alone = _simulate(case, medium, parts_alone, rerun_single)
     # RFT at the pose the simulated forces hold at (MPM: the window's mean position)
     prediction = medium.rft_prediction(case.parts, case.motion.moved_to(whole.position)) \
         if rft else None
@@ -85,6 +87,18 @@ def check_case(case, medium, *, rft=True, parts_alone=True, rerun_single=False) 
     return CaseResult(name=case.name, medium=medium.name, motion=case.motion,
                       part_names=[p.name for p in case.parts], whole=whole, alone=alone,
                       rft=prediction, all_leading=leading, parameters=dict(case.parameters))
+
+
+def _simulate(case, medium, parts_alone, rerun_single):
+    """(whole, alone): the direct simulations of :func:`check_case`."""
+    whole = medium.simulate(case.parts, case.motion)
+    if len(case.parts) == 1 and not rerun_single:
+        alone = [whole]
+    elif not parts_alone:
+        alone = []
+    else:
+        alone = [medium.simulate([p], case.motion, reference=whole) for p in case.parts]
+    return whole, alone
 
 
 def check_sweep(cases, medium, *, rft=True, progress=None, journal=None) -> list:
@@ -106,16 +120,103 @@ def check_sweep(cases, medium, *, rft=True, progress=None, journal=None) -> list
     """
     done = journal.load() if journal is not None else {}
     results = []
+    finished = []  # (case, result) pairs: the mirror images a later case may be
     for case in cases:
         result = done.get(journal.key(case, medium.name)) if done else None
         if result is None:
-            result = check_case(case, medium, rft=rft)
+            image = y_mirror_image(case, finished) if getattr(medium, "y_mirror", False) \
+                else None
+            result = check_case(case, medium, rft=rft, simulated=image)
             if journal is not None:
                 journal.append(result)
         results.append(result)
+        finished.append((case, result))
         if progress is not None:
             progress(result)
     return results
+
+
+# ------------------------------------------------------------------ mirror images
+MIRROR_Y = np.diag([1.0, -1.0, 1.0])
+"""The reflection y -> -y: it maps the 3D checker's bed (centred in y, gravity along -z) onto
+itself, so a body and its mirror image feel mirrored forces."""
+
+
+def y_mirror_image(case, finished, *, tol=1e-9):
+    """The direct simulations of a 3D ``case`` derived from a finished case that is its mirror
+    image in y (the reflection :data:`MIRROR_Y`), or None if none is.
+
+    A finished case B is ``case``'s image when ``case``'s parts, reflected in the world frame,
+    are B's parts (each part onto one of B's, vertex for vertex within ``tol`` times the body's
+    size) and its body origin and velocity are B's reflected, in translation (no spin). Then
+    every force of ``case`` is B's reflected (part i the image of its part of B), and so are
+    the positions; the standard errors are B's.
+
+    Parameters
+    ----------
+    case : Case
+    finished : list of (Case, CaseResult)
+        Cases already simulated (a result holds its whole body's run and each part's alone).
+
+    Returns
+    -------
+    (SimulatedForces, list of SimulatedForces) or None
+        ``(whole, alone)`` for :func:`check_case`; the whole body's ``meta`` names the image
+        (``"mirror_image_of"``).
+    """
+    motion = case.motion
+    if motion.dimension != 3 or np.any(motion.angular_velocity != 0):
+        return None
+    reflected = [_world_vertices(p, motion) @ MIRROR_Y for p in case.parts]
+    for other, result in finished:
+        if result.whole.perimeter is not None:
+            continue
+        order = _image_order(reflected, other, tol)
+        if order is None or other.motion.dimension != 3 or \
+                np.any(other.motion.angular_velocity != 0) or not (
+                np.allclose(MIRROR_Y @ motion.position, other.motion.position, rtol=0, atol=tol)
+                and np.allclose(MIRROR_Y @ motion.velocity, other.motion.velocity, rtol=0,
+                                atol=tol * max(1.0, np.abs(motion.velocity).max()))):
+            continue
+        whole = _reflect(result.whole, order, {"mirror_image_of": other.name})
+        if len(case.parts) == 1:
+            return whole, [whole]
+        return whole, [_reflect(result.alone[k], [0]) for k in order] if result.alone else []
+    return None
+
+
+def _world_vertices(part, motion):
+    return motion.position + np.asarray(part.geometry.vertices) @ motion.orientation.T
+
+
+def _image_order(reflected, other, tol):
+    """``order[i]``: the part of case ``other`` that is reflected part i (None if one is not)."""
+    from scipy.spatial import cKDTree  # nearest vertices: the images' vertices come in any order
+
+    if len(other.parts) != len(reflected):
+        return None
+    targets = [_world_vertices(p, other.motion) for p in other.parts]
+    scale = max(np.ptp(np.vstack(targets), axis=0).max(), 1e-300)
+    order, free = [], set(range(len(targets)))
+    for vertices in reflected:
+        match = next((k for k in sorted(free) if len(targets[k]) == len(vertices)
+                      and cKDTree(targets[k]).query(vertices)[0].max() <= tol * scale
+                      and cKDTree(vertices).query(targets[k])[0].max() <= tol * scale), None)
+        if match is None:
+            return None
+        order.append(match)
+        free.discard(match)
+    return order
+
+
+def _reflect(forces, order, note=None):
+    """``forces`` (SimulatedForces) reflected in y, its rows taken in ``order``."""
+    from solvers.check.types import SimulatedForces
+
+    return SimulatedForces(part_forces=forces.part_forces[order] @ MIRROR_Y,
+                           stderr=forces.stderr[order].copy(),
+                           position=MIRROR_Y @ forces.position,
+                           meta={**forces.meta, **(note or {})})
 
 
 def _mean(values):

@@ -307,4 +307,8 @@ def plasticity_medium_3d(solver=None, *, table=None, backend=None, name="granula
     if backend is None:
         backend = (rft.get_backend("table", path=str(table)) if table is not None else
                    rft.get_backend("rft3d", mu=solver.material.mu_c, rho_c=solver.material.rho_c))
-    return GranularMedium3D(solver=solver, backend=backend, name=name)
+    # its bed is centred on the body in y (PlasticitySolver3D.frame) and its grid and points are
+    # laid out symmetrically about that centre: a body's mirror image in y feels the mirrored
+    # forces (to 1e-8 relative in the session-15 sweep, where both were simulated)
+    return GranularMedium3D(solver=solver, backend=backend, name=name,
+                            y_mirror=isinstance(solver, PlasticitySolver3D))

@@ -365,12 +365,17 @@ class GranularMedium3D:
         body's bed.
     backend : rft.Backend, optional
         RFP law for the RFT prediction (a 3D table or fit).
+    y_mirror : bool
+        The solver is symmetric under the reflection y -> -y (a bed centred on the body in y):
+        a sweep then derives a case that is a finished case's mirror image from it
+        (:func:`solvers.check.checker.y_mirror_image`) instead of simulating it.
     """
 
     solver: object = None
     backend: object = None
     name: str = "granular"
     dimension: int = 3
+    y_mirror: bool = False
 
     def simulate(self, parts, motion, reference=None):
         meshes = _world_meshes(parts, motion)

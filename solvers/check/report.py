@@ -222,15 +222,22 @@ def _case_table(group, medium, results):
     lines = [f"### {group}, {medium}", "",
              "| case | leading | F | F_parts | F_RFT | superposition | RFT | RFT vs parts alone |",
              "|---|---|---|---|---|---|---|---|"]
+    mirrored = 0
     for r in results:
         vec = lambda f: "(" + ", ".join(f"{x:.4g}" for x in f) + ")"  # noqa: E731
         rft_force = "" if r.rft is None else vec(r.rft.force)
         sup = _pct(r.superposition_error) if r.alone else ""
-        lines.append(f"| {r.name} | {'yes' if r.all_leading else 'no'} | {vec(r.force)} | "
+        name = r.name
+        if "mirror_image_of" in r.whole.meta:
+            mirrored += 1
+            name += " *"
+        lines.append(f"| {name} | {'yes' if r.all_leading else 'no'} | {vec(r.force)} | "
                      f"{vec(r.force_parts) if r.alone else ''} | {rft_force} | {sup} | "
                      f"{_pct(r.rft_error)} | {_pct(r.rft_parts_error)} |")
     unit = "N/m (per metre of thickness)" if results and results[0].motion.dimension == 2 else "N"
-    return lines + ["", f"Forces in {unit}.", ""]
+    note = (f" * ({mirrored}): the direct runs are the mirror image in y of another case's, "
+            "not simulated again." if mirrored else "")
+    return lines + ["", f"Forces in {unit}.{note}", ""]
 
 
 def _scaling_table(scaling):
