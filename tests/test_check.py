@@ -286,6 +286,16 @@ def test_cli_run_and_merge(tmp_path, capsys):
                  "--report", str(tmp_path / "b")]) == 0
     merged = json.loads((tmp_path / "b" / "results.json").read_text())
     assert merged["summaries"]["V 135 deg"]["viscous"]["cases"] == 2
+    # a second run of the same shape and medium (another alignment) joins the first's cases
+    assert main(["run", "--medium", "viscous", "--shapes", "v135", "--phi-step", "180",
+                 "--n", "2", "--alignment", "horizontal", "--report", str(tmp_path / "c")]) == 0
+    assert main(["merge", str(tmp_path / "a" / "results.json"), str(tmp_path / "c" / "results.json"),
+                 "--report", str(tmp_path / "d")]) == 0
+    merged = json.loads((tmp_path / "d" / "results.json").read_text())
+    assert merged["summaries"]["V 135 deg"]["viscous"]["cases"] == 4
+    with pytest.raises(SystemExit, match="V135 vertical phi=0.*more than one"):
+        main(["merge", str(tmp_path / "a" / "results.json"), str(tmp_path / "b" / "results.json"),
+              "--report", str(tmp_path / "e")])
 
 
 def test_viscous_hoe_scaling_from_the_stokes_study():

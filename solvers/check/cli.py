@@ -347,7 +347,9 @@ def _cmd_scaling(args) -> int:
 
 
 def _cmd_merge(args) -> int:
-    """One report from the results.json files of several runs (sections merged)."""
+    """One report from the results.json files of several runs (sections merged; the cases of
+    one shape and medium from several runs, e.g. one run per alignment, are put together, and
+    a case two runs both hold is refused)."""
     from solvers.check.report import write_report
     from solvers.check.types import case_result_from_dict
 
@@ -357,7 +359,13 @@ def _cmd_merge(args) -> int:
             data = json.load(handle)
         for group, by_medium in data["sections"].items():
             for medium, rows in by_medium.items():
-                sections.setdefault(group, {})[medium] = [case_result_from_dict(r) for r in rows]
+                merged = sections.setdefault(group, {}).setdefault(medium, [])
+                names = {r.name for r in merged}
+                for row in rows:
+                    if row["name"] in names:
+                        raise SystemExit(f"rft check merge: case {row['name']!r} ({medium}) "
+                                         f"is in more than one of the results files")
+                    merged.append(case_result_from_dict(row))
         extra.update(data.get("extra") or {})
         notes.append(f"* `{path}`: {data.get('notes', '').strip()}")
     paths = write_report(sections, args.report, title=args.title,
