@@ -164,6 +164,16 @@ def test_an_unreadable_checkpoint_is_not_resumed(tmp_path, content):
         assert Checkpoint(tmp_path / "c.pickle", key="k").load() is None
 
 
+def test_a_checkpoint_of_this_code_without_its_simulation_is_not_resumed(tmp_path):
+    # format, stamp and key all match: only the missing entries can refuse it
+    from solvers.plasticity.checkpoint import FORMAT, source_stamp
+
+    header = {"format": FORMAT, "stamp": source_stamp(), "key": "k"}
+    (tmp_path / "c.pickle").write_bytes(pickle.dumps(header))
+    with pytest.warns(RuntimeWarning, match="cannot be read .KeyError"):
+        assert Checkpoint(tmp_path / "c.pickle", key="k").load() is None
+
+
 def test_an_old_format_is_not_resumed(tmp_path):
     saver = _saved(tmp_path)
     saved = pickle.loads(saver.path.read_bytes())

@@ -30,7 +30,6 @@ errors. Reduced runs use that (``rft check run --plate-side``).
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -191,6 +190,7 @@ class PlasticitySolver3D:
     # ---- one simulation
     def __call__(self, meshes, motion, frame=None):
         from solvers.check.media import run_times, steady_part_forces
+        from solvers.plasticity.checkpoint import run_to_end
         from solvers.plasticity.shapes3d import Union3D
         from solvers.plasticity.simulation3d import Intruder3D, Simulation3D
 
@@ -209,20 +209,16 @@ class PlasticitySolver3D:
         body = Intruder3D(Union3D(shapes), position=tuple(motion.position + shift),
                           velocity=tuple(motion.velocity), contact=self.contact, mu_w=self.mu_w,
                           name="body")
-        started = time.perf_counter()
         saver = self._checkpoint(meshes, motion, frame)
-        sim = None if saver is None else saver.load()
-        if sim is None:
-            sim = Simulation3D(bed, self.material, [body], threads=self.threads)
-        body = sim.intruders[0]  # a resumed simulation's own (its ramp time was set there)
-        if sim.motion_time is None:
-            sim.settle(on_step=saver, resume=True)
-        duration, window_t0 = run_times(frame["travel"], speed, body.ramp_time,
-                                        self.window_start)
-        sim.run(duration, record_every=self.record_every, on_step=saver, resume=True)
-        wall = time.perf_counter() - started if saver is None else saver.wall_time()
-        if saver is not None:
-            saver.remove()
+
+        def times(sim):  # (run time, window start): a resumed simulation's body has its ramp
+            return run_times(frame["travel"], speed, sim.intruders[0].ramp_time,
+                             self.window_start)
+
+        sim, wall = run_to_end(saver, lambda: Simulation3D(bed, self.material, [body],
+                                                           threads=self.threads),
+                               lambda sim: times(sim)[0], record_every=self.record_every)
+        window_t0 = times(sim)[1]
         forces, errors, position, window = steady_part_forces(sim, names, window_t0, shift,
                                                               n_batches=self.n_batches)
         m = sim.material

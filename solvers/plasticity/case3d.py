@@ -19,7 +19,6 @@ Not in this version: thick plates, the regime and cost checks of :func:`rfp`, sp
 extrapolation.
 """
 
-import time
 
 import numba
 import numpy as np
@@ -31,7 +30,7 @@ from .stats import batch_means
 from .shapes3d import Plate3D, rotation_xz, rotation_z
 from .simulation import CONTACT_FRONT, FLIP
 from .simulation3d import Bed3D, Intruder3D, Simulation3D
-from .checkpoint import Checkpoint
+from .checkpoint import Checkpoint, run_to_end
 
 SLAB_CELLS = 2
 """Cells across a slab bed for a plate spanning it (plane strain): any number gives the same
@@ -115,19 +114,17 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, psi=0
                 gravity=gravity, flip=flip, cfl=cfl, start=start, contact_front=contact_front,
                 elastic_strain=elastic_strain, slab_cells=slab_cells,
                 threads=numba.config.NUMBA_NUM_THREADS if threads is None else int(threads))
-    t0 = time.perf_counter()
     saver = None if checkpoint is None else Checkpoint(checkpoint, every=checkpoint_every,
                                                        key=case)
-    sim = None if saver is None else saver.load()
-    if sim is None:
-        sim = Simulation3D(bed, material, [plate], gravity=gravity, threads=threads, flip=flip,
-                           cfl=cfl, start=start, contact_front=contact_front,
-                           elastic_strain=elastic_strain)
-    plate = sim.intruders[0]  # a resumed simulation's own (its ramp time was set there)
-    if sim.motion_time is None:
-        sim.settle(on_step=saver, resume=True)
-    sim.run(D / speed + 0.5 * plate.ramp_time, record_every=10, on_step=saver, resume=True)
-    wall = time.perf_counter() - t0 if saver is None else saver.wall_time()
+
+    def build():
+        return Simulation3D(bed, material, [plate], gravity=gravity, threads=threads, flip=flip,
+                            cfl=cfl, start=start, contact_front=contact_front,
+                            elastic_strain=elastic_strain)
+
+    # a resumed simulation's own plate carries the ramp time it was given
+    sim, wall = run_to_end(saver, build, lambda s: D / speed + 0.5 * s.intruders[0].ramp_time,
+                           record_every=10)
     mx, mz, sx, sz, moved, ax, az, sel = alpha_from_history(sim, (x0, z0), height, area, D,
                                                             window_start, n_batches, r_sign)
     t, f, pos = sim.force_history()
@@ -135,7 +132,7 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, psi=0
     (my,), (sy,) = batch_means(ay[sel][:, None], n_batches)
     m = sim.material
     meta = dict(alpha_y=float(my), stderr_y=float(sy), psi=float(psi), length=length, width=width,
-                depth=depth, cells_per_length=cells_per_length, dx=dx, dt=sim.dt, speed=speed, travel=D, ramp_time=plate.ramp_time, contact=contact,
+                depth=depth, cells_per_length=cells_per_length, dx=dx, dt=sim.dt, speed=speed, travel=D, ramp_time=sim.intruders[0].ramp_time, contact=contact,
                 mu_w=mu_w, ppc=ppc, bed=(bed_w, breadth, height), n_points=len(sim.x),
                 steps=sim.step_count, wall_time=wall, threads=sim.threads,
                 material=dict(mu_c=m.mu_c, rho_c=m.rho_c, E=m.E, nu=m.nu), gravity=gravity,
@@ -147,6 +144,4 @@ def rfp3d(beta, gamma, material=GLASS_BEADS, *, length, depth, width=None, psi=0
                     stderr_x=float(sx), stderr_z=float(sz),
                     window=(float(moved[sel][0]), float(moved[sel][-1])),
                     history=dict(travel=moved, alpha_x=ax, alpha_z=az), metadata=meta)
-    if saver is not None:
-        saver.remove()
     return (res, sim) if return_simulation else res

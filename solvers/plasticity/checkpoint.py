@@ -85,6 +85,7 @@ class Checkpoint:
             with open(self.path, "rb") as f:
                 saved = pickle.load(f)
             found = (saved["format"], saved["stamp"], saved["key"])
+            elapsed, simulation = float(saved["elapsed"]), saved["simulation"]
         except Exception as err:  # truncated, not a pickle, an old layout: start afresh
             return self._ignore(f"it cannot be read ({type(err).__name__}: {err})")
         if found[0] != FORMAT:
@@ -93,9 +94,9 @@ class Checkpoint:
             return self._ignore("the solver's source has changed since it was saved")
         if found[2] != self.key:
             return self._ignore("it was saved for another computation (its key differs)")
-        self.elapsed = float(saved["elapsed"])
+        self.elapsed = elapsed
         self._start = self._last = time.perf_counter()
-        return saved["simulation"]
+        return simulation
 
     def _ignore(self, why):
         warnings.warn(f"checkpoint {self.path} not resumed: {why}; starting afresh (the next "
@@ -134,3 +135,39 @@ class Checkpoint:
     def remove(self):
         """Delete the file (the computation has finished)."""
         self.path.unlink(missing_ok=True)
+
+
+def run_to_end(saver, build, duration, *, record_every):
+    """Settle and run a simulation to the end of its motion, going on from ``saver``'s file.
+
+    Parameters
+    ----------
+    saver : Checkpoint or None
+        Where the running simulation saves itself (None: no saves). A save of this
+        computation is loaded and goes on from its step; the file is deleted at the end.
+    build : callable
+        ``build()``: the new simulation, when there is nothing to resume.
+    duration : callable
+        ``duration(sim)``: seconds of motion to run (``sim`` the resumed or new simulation,
+        whose intruders carry their ramp times).
+    record_every : int
+        Steps between force records (``Simulation.run``).
+
+    Returns
+    -------
+    sim : Simulation or Simulation3D
+        The simulation at the end of its motion.
+    wall_time : float
+        Seconds of wall time of the whole computation, the runs before a resumed save included.
+    """
+    started = time.perf_counter()
+    sim = None if saver is None else saver.load()
+    if sim is None:
+        sim = build()
+    if sim.motion_time is None:  # not moving yet: the save (if any) came while settling
+        sim.settle(on_step=saver, resume=True)
+    sim.run(duration(sim), record_every=record_every, on_step=saver, resume=True)
+    if saver is None:
+        return sim, time.perf_counter() - started
+    saver.remove()
+    return sim, saver.wall_time()
