@@ -35,7 +35,8 @@ def test_rft_backends_prints_the_guidance(capsys):
                                           ("glass_beads_lp_grid_limit", ("0.45", "0.63", "0.98")),
                                           ("glass_beads_lp_grid_limit_faces",
                                            ("0.45", "0.63", "0.98")),
-                                          ("glass_beads_lp_3d_4cells", ("1.05", "1.60", "4.4"))])
+                                          ("glass_beads_lp_3d_4cells", ("1.05", "1.60", "4.4")),
+                                          ("glass_beads_lp_3d_6cells", ("0.85", "1.36", "2.7"))])
 def test_table_against_rft3d_ratios_quoted_are_measured(name, quoted):
     """The table's guidance quotes, for each shipped table, its force on a thin 5 cm square
     plate 5 cm deep over rft3d's: pushed down flat, pushed sideways standing, dragged flat."""

@@ -17,7 +17,7 @@ from solvers.sweep.cases import plasticity_case3d
 from test_shipped_table import readme_command_differences, readme_section_of
 
 TABLES = Path(__file__).resolve().parents[1] / "tables"
-SHIPPED_3D = ["glass_beads_lp_3d_4cells"]
+SHIPPED_3D = ["glass_beads_lp_3d_4cells", "glass_beads_lp_3d_6cells"]
 
 
 def test_every_shipped_3d_table_is_tested_here():

@@ -520,11 +520,12 @@ class TableBackend(Backend):
         "not settled (plane strain against 3D, the table's grid and time-step errors, rft3d's "
         "unchecked coefficients). 3D elements as in li2013. A 3D table (psi axis, made by "
         "rft tables generate --psi-step with the 3D solver) gives the full 3D traction "
-        "alpha(beta, gamma, psi), like rft3d; shipped: glass_beads_lp_3d_4cells (the 3D "
-        "solver's square plate, 45 deg steps, a coarse 4 cells per side whose values are "
-        "likely 30-45 % high; at that resolution the square plate pushed down gets 1.59 "
-        "times the plane-strain alpha): on the same 5 cm plate 1.05, 1.60 and 4.4 times "
-        "rft3d's force.")
+        "alpha(beta, gamma, psi), like rft3d; shipped: glass_beads_lp_3d_6cells (the 3D "
+        "solver's square plate, 45 deg steps, 6 cells per side, values likely 20-30 % high; "
+        "the square plate pushed down gets 1.49 times the plane-strain alpha at that "
+        "resolution): on the same 5 cm plate 0.85, 1.36 and 2.7 times rft3d's force; and "
+        "glass_beads_lp_3d_4cells (4 cells, the old FLIP fraction, likely 30-45 % high): "
+        "1.05, 1.60 and 4.4 times.")
     description = "alpha interpolated in an HDF5 RFP table from the plasticity solver"
 
     def __init__(self, path=None, *, name=None, method="linear", allow_incomplete=False):
