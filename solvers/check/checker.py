@@ -148,8 +148,9 @@ def y_mirror_image(case, finished, *, tol=1e-9):
 
     A finished case B is ``case``'s image when ``case``'s parts, reflected in the world frame,
     are B's parts (each part onto one of B's, vertex for vertex within ``tol`` times the body's
-    size) and its body origin and velocity are B's reflected, in translation (no spin). Then
-    every force of ``case`` is B's reflected (part i the image of its part of B), and so are
+    size) and its body origin and velocity are B's reflected, in translation (no spin). In a
+    medium symmetric under the reflection (``medium.y_mirror``), every force of ``case`` is then
+    B's reflected (part i the image of its part of B), and so are
     the positions; the standard errors are B's.
 
     Parameters
@@ -169,20 +170,24 @@ def y_mirror_image(case, finished, *, tol=1e-9):
         return None
     reflected = [_world_vertices(p, motion) @ MIRROR_Y for p in case.parts]
     for other, result in finished:
-        if result.whole.perimeter is not None:
+        if result.whole.perimeter is not None or not _reflected_motion(motion, other.motion, tol):
             continue
         order = _image_order(reflected, other, tol)
-        if order is None or other.motion.dimension != 3 or \
-                np.any(other.motion.angular_velocity != 0) or not (
-                np.allclose(MIRROR_Y @ motion.position, other.motion.position, rtol=0, atol=tol)
-                and np.allclose(MIRROR_Y @ motion.velocity, other.motion.velocity, rtol=0,
-                                atol=tol * max(1.0, np.abs(motion.velocity).max()))):
+        if order is None:
             continue
         whole = _reflect(result.whole, order, {"mirror_image_of": other.name})
         if len(case.parts) == 1:
             return whole, [whole]
         return whole, [_reflect(result.alone[k], [0]) for k in order] if result.alone else []
     return None
+
+
+def _reflected_motion(motion, other, tol):
+    """Whether ``other`` (a Motion) is the translation ``motion`` reflected in y."""
+    speed = max(1.0, np.abs(motion.velocity).max())
+    return (other.dimension == 3 and not np.any(other.angular_velocity != 0)
+            and np.allclose(MIRROR_Y @ motion.position, other.position, rtol=0, atol=tol)
+            and np.allclose(MIRROR_Y @ motion.velocity, other.velocity, rtol=0, atol=tol * speed))
 
 
 def _world_vertices(part, motion):
