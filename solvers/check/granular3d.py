@@ -305,6 +305,6 @@ def plasticity_medium_3d(solver=None, *, table=None, backend=None, name="granula
                    rft.get_backend("rft3d", mu=solver.material.mu_c, rho_c=solver.material.rho_c))
     # its bed is centred on the body in y (PlasticitySolver3D.frame) and its grid and points are
     # laid out symmetrically about that centre: a body's mirror image in y feels the mirrored
-    # forces (to 1e-8 relative in the session-15 sweep, where both were simulated)
+    # forces (to 8e-7 of the largest part force in the session-15 sweep, where both ran)
     return GranularMedium3D(solver=solver, backend=backend, name=name,
                             y_mirror=isinstance(solver, PlasticitySolver3D))
