@@ -527,3 +527,27 @@ def test_the_default_bed_gives_a_body_the_room_a_table_plate_gets():
     fixed = GranularMedium(dx=0.005, travel=0.01, margin=1.0)
     _, shift = fixed._bed_and_origin([Circle(r)], Motion((0.0, -0.3), (0.0, -0.2)))
     assert shift[0] - r - 3 * dx == pytest.approx(2 * r)
+
+
+def test_cli_run_writes_a_partial_report_while_the_sweep_runs(tmp_path, monkeypatch):
+    import solvers.check.cli as cli
+
+    monkeypatch.setattr(cli, "PARTIAL_REPORT_EVERY", 0.0)
+    report = tmp_path / "r"
+    seen = []  # cases in the report on disk when each case is printed
+    printed = cli._print_result
+
+    def spy(result):
+        path = report / "results.json"
+        data = json.loads(path.read_text()) if path.exists() else None
+        seen.append(None if data is None else data["summaries"]["V 135 deg"]["viscous"]["cases"])
+        printed(result)
+
+    monkeypatch.setattr(cli, "_print_result", spy)
+    assert cli.main(["run", "--medium", "viscous", "--shapes", "v135", "--phi-step", "120",
+                     "--n", "2", "--report", str(report)]) == 0
+    assert seen == [None, 1, 2]  # the report grew case by case
+    final = json.loads((report / "results.json").read_text())
+    assert final["summaries"]["V 135 deg"]["viscous"]["cases"] == 3
+    assert "Partial" not in (report / "report.md").read_text()
+    assert "Partial" not in final["notes"]

@@ -210,14 +210,21 @@ def _cmd_run(args) -> int:
     if "granular" in names:
         table_resolution(args)
     sections = {}
+    partial = _PartialReport(args, names, sections)
     for shape in _names(args.shapes, SHAPES):
         for name in names:
             case_list = build_cases(shape, name, args)
             if not case_list:
                 continue
-            results = check_sweep(case_list, media[name](args), progress=_print_result,
-                                  journal=_journal(args, name))
-            sections.setdefault(GROUP_NAMES[shape], {})[name] = results
+            running = sections.setdefault(GROUP_NAMES[shape], {}).setdefault(name, [])
+
+            def progress(result, running=running):
+                _print_result(result)
+                running.append(result)
+                partial.write()
+
+            check_sweep(case_list, media[name](args), progress=progress,
+                        journal=_journal(args, name))
     for group, by_medium in sections.items():
         for name, results in by_medium.items():
             s = summarise(results)
@@ -234,6 +241,33 @@ def _cmd_run(args) -> int:
             json.dump({g: {m: [r.as_dict() for r in rs] for m, rs in by.items()}
                        for g, by in sections.items()}, handle)
     return 0
+
+
+PARTIAL_REPORT_EVERY = 300.0
+"""Seconds of wall time between two partial reports of a running sweep (:class:`_PartialReport`)."""
+
+
+class _PartialReport:
+    """Rewrites ``--report`` while a sweep runs, at most every ``every`` seconds of wall time,
+    so that a long 3D sweep has a report of the cases done so far (the journal alone resumes
+    it; this is for reading). The final report is written by the caller."""
+
+    def __init__(self, args, names, sections):
+        import time
+
+        self._clock = time.monotonic
+        self._args, self._names, self._sections = args, names, sections
+        self._last = self._clock()
+
+    def write(self):
+        if not self._args.report or self._clock() - self._last < PARTIAL_REPORT_EVERY:
+            return
+        from solvers.check.report import write_report
+
+        done = {g: {m: rs for m, rs in by.items() if rs} for g, by in self._sections.items()}
+        notes = _settings_note(self._args, self._names) + "\n\n*Partial: the sweep is still running.*"
+        write_report({g: by for g, by in done.items() if by}, self._args.report, notes=notes)
+        self._last = self._clock()
 
 
 # Settings that do not change a case's numbers: which cases a sweep holds, and how it runs.
