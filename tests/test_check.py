@@ -551,3 +551,13 @@ def test_cli_run_writes_a_partial_report_while_the_sweep_runs(tmp_path, monkeypa
     assert final["summaries"]["V 135 deg"]["viscous"]["cases"] == 3
     assert "Partial" not in (report / "report.md").read_text()
     assert "Partial" not in final["notes"]
+
+
+def test_flat_pair_is_the_same_body_as_one_plate_of_twice_the_length():
+    """Two collinear zero-thickness wings (the checker's flat pair) and one segment spanning
+    both are one geometry: the union's contact must give the same forces, to round-off."""
+    from solvers.check.studies.split_plate import run
+
+    result = run(0.01, length=0.03, depth=0.06, travel=0.004)
+    assert result["union_vs_single"] < 1e-9
+    assert abs(result["union"][0]) > 10.0  # a real drag (N/m), not two zeros agreeing
