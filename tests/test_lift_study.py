@@ -34,7 +34,9 @@ def _printed_rows(capsys, tmp_path, only):
 def _notes_row(label):
     """(drag / zeta, lift / zeta) of one variant in NOTES.md's session-11 table."""
     notes = (ROOT / "solvers/plasticity/NOTES.md").read_text()
-    row = re.search(rf"^\| {re.escape(label)} \|(.*)$", notes, flags=re.M).group(1)
+    # that table only: other tables of NOTES.md have rows such as "16 cells" too
+    table = notes[notes.index("| variant | alpha_x(0, 0) |"):]
+    row = re.search(rf"^\| {re.escape(label)} \|(.*)$", table, flags=re.M).group(1)
     cells = [c.strip() for c in row.split("|") if c.strip()]
     return tuple(float(c.split("+-")[0]) for c in cells[3:5])
 
