@@ -248,9 +248,9 @@ PARTIAL_REPORT_EVERY = 300.0
 
 
 class _PartialReport:
-    """Rewrites ``--report`` while a sweep runs, at most every ``every`` seconds of wall time,
-    so that a long 3D sweep has a report of the cases done so far (the journal alone resumes
-    it; this is for reading). The final report is written by the caller."""
+    """Rewrites ``--report`` while a sweep runs, at most every :data:`PARTIAL_REPORT_EVERY`
+    seconds of wall time, so that a long 3D sweep has a report of the cases done so far (the
+    journal alone resumes it; this is for reading). The final report is written by the caller."""
 
     def __init__(self, args, names, sections):
         import time
@@ -265,7 +265,8 @@ class _PartialReport:
         from solvers.check.report import write_report
 
         done = {g: {m: rs for m, rs in by.items() if rs} for g, by in self._sections.items()}
-        notes = _settings_note(self._args, self._names) + "\n\n*Partial: the sweep is still running.*"
+        notes = (_settings_note(self._args, self._names)
+                 + "\n\n*Partial: the sweep is still running.*")
         write_report({g: by for g, by in done.items() if by}, self._args.report, notes=notes)
         self._last = self._clock()
 
