@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 
 import numpy as np
 
@@ -253,14 +254,11 @@ class _PartialReport:
     journal alone resumes it; this is for reading). The final report is written by the caller."""
 
     def __init__(self, args, names, sections):
-        import time
-
-        self._clock = time.monotonic
         self._args, self._names, self._sections = args, names, sections
-        self._last = self._clock()
+        self._last = time.monotonic()
 
     def write(self):
-        if not self._args.report or self._clock() - self._last < PARTIAL_REPORT_EVERY:
+        if not self._args.report or time.monotonic() - self._last < PARTIAL_REPORT_EVERY:
             return
         from solvers.check.report import write_report
 
@@ -268,7 +266,7 @@ class _PartialReport:
         notes = (_settings_note(self._args, self._names)
                  + "\n\n*Partial: the sweep is still running.*")
         write_report({g: by for g, by in done.items() if by}, self._args.report, notes=notes)
-        self._last = self._clock()
+        self._last = time.monotonic()
 
 
 # Settings that do not change a case's numbers: which cases a sweep holds, and how it runs.
