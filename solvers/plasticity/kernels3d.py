@@ -14,7 +14,8 @@ Layout of the state arrays (n material points, grid of nx by ny by nz nodes, nod
 * ``stress`` : (n, 6) float64, Cauchy stress (sxx, syy, szz, syz, sxz, sxy)
 * ``grid``   : (nx, ny, nz, 4) float64, mass and momentum; the grid update turns the momentum
   into the node velocity in place (``grid[..., 1:4]``)
-* ``grid_v_star`` : (nx, ny, nz, 3) float64, the transferred velocity alone (for FLIP)
+* ``grid_v_star`` : (nx, ny, nz, 4) float64, the transferred velocity alone (for FLIP),
+  and a zero (so that a node's values fill one :mod:`.simd` vector)
 * ``grid1``  : (nx, ny, nz, 14) float64, the field contact's second velocity field near the
   intruders (components in :data:`F1_MASS` ...), and ``side_mask`` (n,) int64, each point's
   stencil nodes that are through a body (27 bits, bit 9 i + 3 j + k)
@@ -39,6 +40,7 @@ deterministic sums for a given block count).
 import numpy as np
 from numba import njit, prange
 
+from .simd import vec4, vec4_add_to, vec4_fma, vec4_get, vec4_load, vec4_scale
 from .kernels import (CONTACT_COULOMB, _block_bounds, _bspline_weights, _contact_velocity3,
                       _exp_small, _log_near_one, _stress_update)
 
@@ -53,6 +55,8 @@ F1_NORMAL = 7        # mass-weighted outward normal of the points seeing the nod
 F1_BODY = 10         # mass-weighted intruder index
 F1_FRONT = 11        # mass-weighted outward normal of the near points of the first field (3)
 F1_SIZE = 14
+
+BUF_CHANNELS = 8     # P2G's block buffer a node: mass, momentum (3), impulse (3), 0 (two vec4)
 
 NO_WALL = -(1 << 30)  # a wall index outside every grid: no upper wall in z
 
@@ -376,55 +380,50 @@ def _point_sides(px, py, pz, ix, iy, iz, origin, dx, bodies, reach):
 
 # ---------------------------------------------------------------------------- P2G
 @njit(cache=True, inline="always")
-def _scatter(bb, b1, mask, near, kp, pn, node, frac, w, mom, force):
+def _scatter(bb, b1, mask, near, kp, pn, node, frac, w, lanes):
     """Add one point's mass, APIC momentum m (v + C r) and force (stress . r), r = x_node -
     x_p (the stress premultiplied by -dt V D^-1), to its 27 stencil nodes: to the block buffer
-    ``bb`` (nodes, 7; flat index (i ny + j) nz + k) or, for the nodes of ``mask``, to the
-    second field ``b1``. ``near`` (a constant at each call, so the far call compiles without
-    the tests): the point is near intruder ``kp``, whose outward normal at the point is pn;
-    its own-field nodes then add that normal to the second field's front normal.
+    ``bb`` (flat, :data:`BUF_CHANNELS` a node: node (i ny + j) nz + k at 8 ((i ny + j) nz + k))
+    or, for the nodes of ``mask``, to the second field ``b1``. ``near`` (a constant at each
+    call, so the far call compiles without the tests): the point is near intruder ``kp``, whose
+    outward normal at the point is pn; its own-field nodes then add that normal to the second
+    field's front normal.
+    A node's eight channels (m, m v + m C r, stress . r, 0) are affine in r, so they are
+    carried as two :mod:`.simd` vectors: ``lanes`` = (c, d_x, d_y, d_z), each as two vectors (lanes 0-3,
+    then 4-7), the channels at r = 0 and their change per metre of r along x, y and z.
     Summed axis by axis so that the loop over the last axis does the least. The point's
     values come packed: ``node`` = (ix, iy, iz, ny, nz), its base node and the grid's strides;
-    ``frac`` = (fx, fy, fz, dx); ``w`` its nine B-spline weights (x, y, z); ``mom`` = (m, m v,
-    m C row-major); ``force`` the premultiplied stress (xx, yy, zz, yz, xz, xy)."""
+    ``frac`` = (fx, fy, fz, dx); ``w`` its nine B-spline weights (x, y, z)."""
     ix, iy, iz, ny, nz = node
     fx, fy, fz, dx = frac
     wx0, wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2 = w
-    m, mvx, mvy, mvz, a00, a01, a02, a10, a11, a12, a20, a21, a22 = mom
-    sxx, syy, szz, syz, sxz, sxy = force
+    c_lo, c_hi, dx_lo, dx_hi, dy_lo, dy_hi, dz_lo, dz_hi = lanes
     pnx, pny, pnz = pn
     for i in range(3):
         wx = _pick(i, wx0, wx1, wx2)
         dpx = (i - fx) * dx
-        pxi, pyi, pzi = mvx + a00 * dpx, mvy + a10 * dpx, mvz + a20 * dpx
-        fxi, fyi, fzi = sxx * dpx, sxy * dpx, sxz * dpx
+        lo_i = vec4_fma(dx_lo, dpx, c_lo)
+        hi_i = vec4_scale(dx_hi, dpx)  # no force at r = 0
         for j in range(3):
             wxy = wx * _pick(j, wy0, wy1, wy2)
             dpy = (j - fy) * dx
-            pxj, pyj, pzj = pxi + a01 * dpy, pyi + a11 * dpy, pzi + a21 * dpy
-            fxj, fyj, fzj = fxi + sxy * dpy, fyi + syy * dpy, fzi + syz * dpy
+            lo_ij = vec4_fma(dy_lo, dpy, lo_i)
+            hi_ij = vec4_fma(dy_hi, dpy, hi_i)
             row = ((ix + i) * ny + iy + j) * nz + iz
             for k in range(3):
                 wn = wxy * _pick(k, wz0, wz1, wz2)
                 dpz = (k - fz) * dx
-                wm = wn * m
-                px_ = wn * (pxj + a02 * dpz)
-                py_ = wn * (pyj + a12 * dpz)
-                pz_ = wn * (pzj + a22 * dpz)
-                fx_ = wn * (fxj + sxz * dpz)
-                fy_ = wn * (fyj + syz * dpz)
-                fz_ = wn * (fzj + szz * dpz)
+                lo = vec4_scale(vec4_fma(dz_lo, dpz, lo_ij), wn)  # m, momentum (3)
+                hi = vec4_scale(vec4_fma(dz_hi, dpz, hi_ij), wn)  # force (3), 0
                 if near:
+                    wm = vec4_get(lo, 0)
                     gi, gj, gk = ix + i, iy + j, iz + k
                     if mask & (1 << (9 * i + 3 * j + k)):
                         c = b1[gi, gj, gk]
                         c[F1_MASS] += wm
-                        c[F1_MOM] += px_ + fx_
-                        c[F1_MOM + 1] += py_ + fy_
-                        c[F1_MOM + 2] += pz_ + fz_
-                        c[F1_MOM_STAR] += px_
-                        c[F1_MOM_STAR + 1] += py_
-                        c[F1_MOM_STAR + 2] += pz_
+                        for a in range(3):
+                            c[F1_MOM + a] += vec4_get(lo, 1 + a) + vec4_get(hi, a)
+                            c[F1_MOM_STAR + a] += vec4_get(lo, 1 + a)
                         c[F1_NORMAL] += wm * pnx
                         c[F1_NORMAL + 1] += wm * pny
                         c[F1_NORMAL + 2] += wm * pnz
@@ -434,14 +433,9 @@ def _scatter(bb, b1, mask, near, kp, pn, node, frac, w, mom, force):
                     b1[gi, gj, gk, F1_FRONT] += wm * pnx
                     b1[gi, gj, gk, F1_FRONT + 1] += wm * pny
                     b1[gi, gj, gk, F1_FRONT + 2] += wm * pnz
-                q = np.uint64(row + k)
-                bb[q, 0] += wm
-                bb[q, 1] += px_
-                bb[q, 2] += py_
-                bb[q, 3] += pz_
-                bb[q, 4] += fx_
-                bb[q, 5] += fy_
-                bb[q, 6] += fz_
+                q = BUF_CHANNELS * (row + k)
+                vec4_add_to(bb, q, lo)
+                vec4_add_to(bb, q + 4, hi)
 
 
 @njit(cache=True, parallel=True, fastmath=True)
@@ -449,7 +443,8 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
          rows, bodies, reach, box, side_mask, grid1, buf1):
     """Scatter mass, APIC momentum and internal force (dt * div sigma) to the grid.
 
-    ``buf`` (n_blocks, nx, ny, nz, 7) is scratch (mass, momentum, impulse per block); ``grid``
+    ``buf`` (n_blocks, nx, ny, nz, :data:`BUF_CHANNELS`) is scratch (mass, momentum,
+    impulse, 0 per block); ``grid``
     and ``grid_v_star`` are overwritten. Each block touches only the node layers
     ``rows[b, 0] <= i < rows[b, 1]`` its points reach (``rows`` (n_blocks, 2) int64, set here):
     the points are sorted by x at the start, so a block clears and the reduction reads a slab
@@ -458,6 +453,8 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
     it and of ``buf1`` (n_blocks, nx, ny, nz, 14) is touched) and sets the node's bit in
     ``side_mask``, as in the 2D :func:`.kernels._p2g`.
     """
+    if buf.shape[4] != BUF_CHANNELS or not buf.flags.c_contiguous:
+        raise ValueError("P2G's buffer must be C-contiguous with BUF_CHANNELS channels a node")
     n = x.shape[0]
     inv_dx = 1.0 / dx
     dinv = 4.0 * inv_dx * inv_dx  # APIC D^-1 for quadratic B-splines
@@ -465,7 +462,8 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
     i0, i1, j0, j1, k0, k1 = box
     layer = ny * nz
     for b in prange(n_blocks):
-        bb = buf[b].reshape((nx * layer, 7))  # flat node index (i ny + j) nz + k
+        bb = buf[b].reshape((nx * layer, BUF_CHANNELS))  # flat node index (i ny + j) nz + k
+        bbf = buf[b].reshape(nx * layer * BUF_CHANNELS)
         b1 = buf1[b]
         b1[i0:i1, j0:j1, k0:k1, :] = 0.0
         start, end = _block_bounds(n, n_blocks, b)
@@ -495,22 +493,22 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
             syz = kf * stress[p, YZ]
             sxz = kf * stress[p, XZ]
             sxy = kf * stress[p, XY]
-            mvx = m * v[p, 0]
-            mvy = m * v[p, 1]
-            mvz = m * v[p, 2]
-            a00, a01, a02 = m * C[p, 0, 0], m * C[p, 0, 1], m * C[p, 0, 2]
-            a10, a11, a12 = m * C[p, 1, 0], m * C[p, 1, 1], m * C[p, 1, 2]
-            a20, a21, a22 = m * C[p, 2, 0], m * C[p, 2, 1], m * C[p, 2, 2]
+            # the eight channels at r = 0 and per metre of r (see _scatter)
+            lanes = (vec4(m, m * v[p, 0], m * v[p, 1], m * v[p, 2]), vec4(0.0, 0.0, 0.0, 0.0),
+                     vec4(0.0, m * C[p, 0, 0], m * C[p, 1, 0], m * C[p, 2, 0]),
+                     vec4(sxx, sxy, sxz, 0.0),
+                     vec4(0.0, m * C[p, 0, 1], m * C[p, 1, 1], m * C[p, 2, 1]),
+                     vec4(sxy, syy, syz, 0.0),
+                     vec4(0.0, m * C[p, 0, 2], m * C[p, 1, 2], m * C[p, 2, 2]),
+                     vec4(sxz, syz, szz, 0.0))
             node = (ix, iy, iz, ny, nz)
             frac = (fx, fy, fz, dx)
             w = (wx0, wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2)
-            mom = (m, mvx, mvy, mvz, a00, a01, a02, a10, a11, a12, a20, a21, a22)
-            force = (sxx, syy, szz, syz, sxz, sxy)
             # a point far from every body (most) takes the loop without the side tests
             if kp < 0:
-                _scatter(bb, b1, 0, False, -1, (0.0, 0.0, 0.0), node, frac, w, mom, force)
+                _scatter(bbf, b1, 0, False, -1, (0.0, 0.0, 0.0), node, frac, w, lanes)
             else:
-                _scatter(bb, b1, mask, True, kp, (pnx, pny, pnz), node, frac, w, mom, force)
+                _scatter(bbf, b1, mask, True, kp, (pnx, pny, pnz), node, frac, w, lanes)
     for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
@@ -736,8 +734,11 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
     dinv = 4.0 * inv_dx * inv_dx
     ny, nz = grid.shape[1], grid.shape[2]
     n_nodes = grid.shape[0] * ny * nz
-    gv = grid.reshape((n_nodes, 4))  # flat node index (i ny + j) nz + k
-    gs = grid_v_star.reshape((n_nodes, 3))
+    if (grid.shape[3] != 4 or grid_v_star.shape[3] != 4 or not grid.flags.c_contiguous
+            or not grid_v_star.flags.c_contiguous):
+        raise ValueError("G2P's grid and grid_v_star must be C-contiguous with 4 channels a node")
+    gv = grid.reshape(n_nodes * 4)  # node (i ny + j) nz + k at 4 ((i ny + j) nz + k)
+    gs = grid_v_star.reshape(n_nodes * 4)
     for b in prange(n_blocks):
         start, end = _block_bounds(n, n_blocks, b)
         vmax2 = 0.0
@@ -808,13 +809,14 @@ def _g2p(x, v, C, dlogJ, grid, grid_v_star, flip, origin, dx, dt, n_blocks, lo, 
 def _gather(gv, gs, grid1, mask, masked, ix, iy, iz, ny, nz, fx, fy, fz, wx0, wx1, wx2, wy0,
             wy1, wy2, wz0, wz1, wz2, dx):
     """One point's sums over its 27 stencil nodes: sum w v (3), sum w v_star (3) and
-    sum w v (x_node - x_p) (9, row-major), each node read from the main grid (``gv`` (nodes,
-    4), ``gs`` (nodes, 3), flat index (i ny + j) nz + k) or, where its bit of ``mask`` is set
-    and ``masked`` is True, from the second field ``grid1``. ``masked`` is a constant at each
-    call, so the unmasked call compiles without the test."""
-    vx = vy = vz = 0.0
-    sx = sy = sz = 0.0
-    c00 = c01 = c02 = c10 = c11 = c12 = c20 = c21 = c22 = 0.0
+    sum w v (x_node - x_p) (9, row-major), each node read from the main grid (``gv``, ``gs``:
+    flat, node (i ny + j) nz + k at 4 ((i ny + j) nz + k), lanes (m, v) and (v_star, 0)) or,
+    where its bit of ``mask`` is set and ``masked`` is True, from the second field ``grid1``.
+    ``masked`` is a constant at each call, so the unmasked call compiles without the test.
+    The sums run in :mod:`.simd` vectors of the node's four lanes (lane 0 of the velocity
+    sums holds the unused sum w m)."""
+    zero = vec4(0.0, 0.0, 0.0, 0.0)
+    sv = ss = cx = cy = cz = zero  # sum w (m, v), w (v_star, 0), w (m, v) dx, dy, dz
     for i in range(3):
         wx = _pick(i, wx0, wx1, wx2)
         dpx = (i - fx) * dx
@@ -826,40 +828,22 @@ def _gather(gv, gs, grid1, mask, masked, ix, iy, iz, ny, nz, fx, fy, fz, wx0, wx
                 w = wxy * _pick(k, wz0, wz1, wz2)
                 dpz = (k - fz) * dx
                 if masked and mask & (1 << (9 * i + 3 * j + k)):
-                    gi, gj, gk = ix + i, iy + j, iz + k
-                    gx = grid1[gi, gj, gk, F1_MOM]
-                    gy = grid1[gi, gj, gk, F1_MOM + 1]
-                    gz = grid1[gi, gj, gk, F1_MOM + 2]
-                    hx = grid1[gi, gj, gk, F1_MOM_STAR]
-                    hy = grid1[gi, gj, gk, F1_MOM_STAR + 1]
-                    hz = grid1[gi, gj, gk, F1_MOM_STAR + 2]
+                    c = grid1[ix + i, iy + j, iz + k]
+                    g = vec4(0.0, c[F1_MOM], c[F1_MOM + 1], c[F1_MOM + 2])
+                    h = vec4(c[F1_MOM_STAR], c[F1_MOM_STAR + 1], c[F1_MOM_STAR + 2], 0.0)
                 else:
-                    q = np.uint64(row + k)
-                    gx = gv[q, 1]
-                    gy = gv[q, 2]
-                    gz = gv[q, 3]
-                    hx = gs[q, 0]
-                    hy = gs[q, 1]
-                    hz = gs[q, 2]
-                vx += w * gx
-                vy += w * gy
-                vz += w * gz
-                sx += w * hx
-                sy += w * hy
-                sz += w * hz
-                wgx = w * gx
-                wgy = w * gy
-                wgz = w * gz
-                c00 += wgx * dpx
-                c01 += wgx * dpy
-                c02 += wgx * dpz
-                c10 += wgy * dpx
-                c11 += wgy * dpy
-                c12 += wgy * dpz
-                c20 += wgz * dpx
-                c21 += wgz * dpy
-                c22 += wgz * dpz
-    return vx, vy, vz, sx, sy, sz, c00, c01, c02, c10, c11, c12, c20, c21, c22
+                    q = 4 * (row + k)
+                    g = vec4_load(gv, q)
+                    h = vec4_load(gs, q)
+                sv = vec4_fma(g, w, sv)
+                ss = vec4_fma(h, w, ss)
+                wg = vec4_scale(g, w)
+                cx = vec4_fma(wg, dpx, cx)
+                cy = vec4_fma(wg, dpy, cy)
+                cz = vec4_fma(wg, dpz, cz)
+    return (vec4_get(sv, 1), vec4_get(sv, 2), vec4_get(sv, 3), vec4_get(ss, 0), vec4_get(ss, 1),
+            vec4_get(ss, 2), vec4_get(cx, 1), vec4_get(cy, 1), vec4_get(cz, 1), vec4_get(cx, 2),
+            vec4_get(cy, 2), vec4_get(cz, 2), vec4_get(cx, 3), vec4_get(cy, 3), vec4_get(cz, 3))
 
 
 @njit(cache=True, inline="always")
@@ -971,8 +955,8 @@ def _own_dispatchers():
 
 
 def _check_caches():
-    from . import kernels
-    return _flush_stale_caches(_own_dispatchers(), kernels.__file__)
+    from . import kernels, simd
+    return sum(_flush_stale_caches(_own_dispatchers(), dep) for dep in (kernels.__file__, simd.__file__))
 
 
 _check_caches()

@@ -177,8 +177,8 @@ class Simulation3D(Simulation):
         n = len(self.x)
         self.grid = np.zeros(shape + (4,))   # mass, momentum -> velocity
         self.grid_m = self.grid[..., 0]
-        self._grid_v_star = np.zeros(shape + (3,))
-        self._buf = np.zeros((self.threads,) + shape + (7,))
+        self._grid_v_star = np.zeros(shape + (4,))  # v_star and a zero: one vec4 a node
+        self._buf = np.zeros((self.threads,) + shape + (K3.BUF_CHANNELS,))
         self._rows = np.zeros((self.threads, 2), np.int64)  # node layers each block touches
         self.grid1 = np.zeros(shape + (K3.F1_SIZE,))
         self._buf1 = np.zeros((self.threads,) + shape + (K3.F1_SIZE,))
