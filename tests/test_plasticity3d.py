@@ -74,7 +74,8 @@ def test_p2g_matches_naive():
     grid1 = np.zeros(SHAPE + (K3.F1_SIZE,))
     none = NO_BODIES
     K3._p2g(x, v, C, mass, vol, np.ones(n), stress, ORIGIN, DX, dt, blocks, grid, v_star,
-            np.full((blocks,) + SHAPE + (K3.BUF_CHANNELS,), np.nan), np.zeros((blocks, 2), np.int64), none, np.zeros(0), (0,) * 6,
+            np.full((blocks,) + SHAPE + (K3.BUF_CHANNELS,), np.nan), np.zeros((blocks, 2), np.int64),
+            none, np.zeros(0), (0,) * 6,
             np.zeros(n, np.int64), grid1, np.zeros((blocks,) + SHAPE + (K3.F1_SIZE,)))
     ref_m, ref_p, ref_vs = naive.p2g_3d(x, v, C, mass, vol, stress, ORIGIN, DX, dt, SHAPE)
     np.testing.assert_allclose(grid[..., 0], ref_m, rtol=0, atol=1e-13 * mass.sum())
@@ -93,7 +94,8 @@ def test_g2p_matches_naive():
     v_star = np.zeros(SHAPE + (4,))  # v_star and a zero lane
     v_star[..., :3] = rng.normal(0, 1, SHAPE + (3,))
     flip, dt = 0.99, 1e-3
-    ref_v, ref_C, ref_x, ref_dlogJ = naive.g2p_3d(x, v, grid[..., 1:], v_star[..., :3], flip, ORIGIN, DX, dt)
+    ref_v, ref_C, ref_x, ref_dlogJ = naive.g2p_3d(x, v, grid[..., 1:], v_star[..., :3], flip,
+                                                  ORIGIN, DX, dt)
     C, dlogJ, status = np.zeros((n, 3, 3)), np.zeros(n), np.zeros((2, 4))
     none = NO_BODIES
     K3._g2p(x, v, C, dlogJ, grid, v_star, flip, ORIGIN, DX, dt, 2, ORIGIN + DX,

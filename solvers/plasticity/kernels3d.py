@@ -389,8 +389,8 @@ def _scatter(bb, b1, mask, near, kp, pn, node, frac, w, lanes):
     outward normal at the point is pn; its own-field nodes then add that normal to the second
     field's front normal.
     A node's eight channels (m, m v + m C r, stress . r, 0) are affine in r, so they are
-    carried as two :mod:`.simd` vectors: ``lanes`` = (c, d_x, d_y, d_z), each as two vectors (lanes 0-3,
-    then 4-7), the channels at r = 0 and their change per metre of r along x, y and z.
+    carried as :mod:`.simd` vectors: ``lanes`` = (c, d_x, d_y, d_z), each as two vectors
+    (lanes 0-3, then 4-7), the channels at r = 0 and their change per metre of r along x, y and z.
     Summed axis by axis so that the loop over the last axis does the least. The point's
     values come packed: ``node`` = (ix, iy, iz, ny, nz), its base node and the grid's strides;
     ``frac`` = (fx, fy, fz, dx); ``w`` its nine B-spline weights (x, y, z)."""
@@ -956,7 +956,8 @@ def _own_dispatchers():
 
 def _check_caches():
     from . import kernels, simd
-    return sum(_flush_stale_caches(_own_dispatchers(), dep) for dep in (kernels.__file__, simd.__file__))
+    return sum(_flush_stale_caches(_own_dispatchers(), dependency)
+               for dependency in (kernels.__file__, simd.__file__))
 
 
 _check_caches()
