@@ -50,6 +50,18 @@ def test_p2g_refuses_a_buffer_of_the_wrong_width():
                 np.zeros(shape + (K3.F1_SIZE,)), np.zeros((1,) + shape + (K3.F1_SIZE,)))
 
 
+
+def test_g2p_refuses_a_velocity_grid_of_the_old_width():
+    """G2P reads v* four lanes a node; the old three-channel array is refused, not misread."""
+    shape, n = (6, 6, 6), 4
+    x = np.full((n, 3), 0.025)
+    with pytest.raises(ValueError, match="4 channels"):
+        K3._g2p(x, np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros(n), np.zeros(shape + (4,)),
+                np.zeros(shape + (3,)), 0.99, np.zeros(3), 0.01, 1e-4, 1, np.full(3, 0.01),
+                np.full(3, 0.04), np.zeros((1, 4)), np.zeros(n, np.int64),
+                np.zeros(shape + (K3.F1_SIZE,)), _no_bodies(), np.zeros((0, 3)),
+                np.zeros((0, 3)), np.zeros(0))
+
 def _no_bodies():
     """The bodies tuple of no intruder (the layout in ``kernels3d``'s docstring)."""
     return (np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)),
