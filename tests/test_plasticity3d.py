@@ -74,8 +74,8 @@ def test_p2g_matches_naive():
     grid1 = np.zeros(SHAPE + (K3.F1_SIZE,))
     none = NO_BODIES
     K3._p2g(x, v, C, mass, vol, np.ones(n), stress, ORIGIN, DX, dt, blocks, grid, v_star,
-            np.full((blocks,) + SHAPE + (K3.BUF_CHANNELS,), np.nan), np.zeros((blocks, 2), np.int64),
-            none, np.zeros(0), (0,) * 6,
+            np.full((blocks,) + SHAPE + (K3.BUF_CHANNELS,), np.nan),
+            np.zeros((blocks, 2), np.int64), none, np.zeros(0), (0,) * 6,
             np.zeros(n, np.int64), grid1, np.zeros((blocks,) + SHAPE + (K3.F1_SIZE,)))
     ref_m, ref_p, ref_vs = naive.p2g_3d(x, v, C, mass, vol, stress, ORIGIN, DX, dt, SHAPE)
     np.testing.assert_allclose(grid[..., 0], ref_m, rtol=0, atol=1e-13 * mass.sum())
