@@ -462,8 +462,7 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
     i0, i1, j0, j1, k0, k1 = box
     layer = ny * nz
     for b in prange(n_blocks):
-        bb = buf[b].reshape((nx * layer, BUF_CHANNELS))  # flat node index (i ny + j) nz + k
-        bbf = buf[b].reshape(nx * layer * BUF_CHANNELS)
+        bb = buf[b].reshape(nx * layer * BUF_CHANNELS)  # node (i ny + j) nz + k at 8 (...)
         b1 = buf1[b]
         b1[i0:i1, j0:j1, k0:k1, :] = 0.0
         start, end = _block_bounds(n, n_blocks, b)
@@ -476,7 +475,7 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
         lo = min(lo, hi)
         rows[b, 0] = lo
         rows[b, 1] = hi
-        bb[lo * layer:hi * layer, :] = 0.0
+        bb[BUF_CHANNELS * lo * layer:BUF_CHANNELS * hi * layer] = 0.0
         for p in range(start, end):
             ix, fx, wx0, wx1, wx2 = _bspline_weights((x[p, 0] - origin[0]) * inv_dx)
             iy, fy, wy0, wy1, wy2 = _bspline_weights((x[p, 1] - origin[1]) * inv_dx)
@@ -506,9 +505,9 @@ def _p2g(x, v, C, mass, vol0, J, stress, origin, dx, dt, n_blocks, grid, grid_v_
             w = (wx0, wx1, wx2, wy0, wy1, wy2, wz0, wz1, wz2)
             # a point far from every body (most) takes the loop without the side tests
             if kp < 0:
-                _scatter(bbf, b1, 0, False, -1, (0.0, 0.0, 0.0), node, frac, w, lanes)
+                _scatter(bb, b1, 0, False, -1, (0.0, 0.0, 0.0), node, frac, w, lanes)
             else:
-                _scatter(bbf, b1, mask, True, kp, (pnx, pny, pnz), node, frac, w, lanes)
+                _scatter(bb, b1, mask, True, kp, (pnx, pny, pnz), node, frac, w, lanes)
     for i in prange(nx):
         for j in range(ny):
             for k in range(nz):
